@@ -1,0 +1,511 @@
+"""The plugin families of paretogait, in one place.
+
+Every family is an abstract class in template-method style: the public method
+(``solve``, ``evaluate``, ``ask``...) validates its inputs and outputs and does
+the bookkeeping; a plugin overrides one underscored method (``_solve``...).
+
+Rules every plugin follows (checked by the registry when it loads a plugin):
+
+* The constructor takes keyword-only settings, stores them under attributes of
+  the same name and does nothing else: no I/O, no solving, no graph building.
+  State built later ends in ``_`` (``self.functions_``).
+* No ``*args``/``**kwargs``: the registry reads a plugin's parameters from its
+  signature, so that a typo in a study file is an error.
+* Plugin instances are picklable (they travel to worker processes); lazily
+  built state is dropped by ``__getstate__`` and rebuilt on first use.
+
+Thread safety: none of the base classes is thread safe; the study runner gives
+every worker its own copies.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Literal
+
+import numpy as np
+
+from paretogait.errors import InputError
+from paretogait.records import SolveResult, Trajectory
+
+__all__ = [
+    "FAMILIES",
+    "Plugin",
+    "SignalInfo",
+    "ReferenceMap",
+    "Model",
+    "Objective",
+    "Scalarization",
+    "Normalization",
+    "Problem",
+    "Solver",
+    "Search",
+    "Metric",
+    "check_weights",
+]
+
+#: Plugin families: entry-point group suffix -> required underscored method.
+FAMILIES: dict[str, str] = {
+    "models": "_signals",
+    "objectives": "_integrand",
+    "scalarizations": "_formulate",
+    "solvers": "_solve",
+    "searches": "_ask",
+    "metrics": "_evaluate",
+}
+
+
+class Plugin(ABC):
+    """Common base of every plugin.
+
+    ``plugin_name`` is the entry-point name the registry loaded the class
+    under; ``get_params`` returns the constructor settings (read from the
+    signature), which is what the study store records for every plugin.
+    """
+
+    family: ClassVar[str] = ""
+    plugin_name: ClassVar[str] = ""
+
+    @classmethod
+    def param_names(cls) -> list[str]:
+        """Names of the keyword-only constructor parameters."""
+        sig = inspect.signature(cls.__init__)
+        return [p.name for p in sig.parameters.values() if p.name != "self"]
+
+    def get_params(self) -> dict[str, Any]:
+        """Constructor settings of this instance (by attribute of the same name)."""
+        return {name: getattr(self, name) for name in self.param_names()}
+
+    def __getstate__(self) -> dict[str, Any]:
+        # Drop lazily built state (names ending in "_"): CasADi functions,
+        # MuJoCo models... are rebuilt in the process that unpickles.
+        return {k: v for k, v in self.__dict__.items() if not k.endswith("_")}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
+        return f"{type(self).__name__}({args})"
+
+
+# --------------------------------------------------------------------- models
+@dataclass(frozen=True)
+class SignalInfo:
+    """A named model signal that objectives and metrics may use.
+
+    ``labels`` names the channels (e.g. muscle names); ``size == len(labels)``.
+    """
+
+    name: str
+    unit: str
+    labels: tuple[str, ...]
+    description: str = ""
+
+    @property
+    def size(self) -> int:
+        return len(self.labels)
+
+
+@dataclass(frozen=True)
+class ReferenceMap:
+    """How a reference quantity (``hip_flexion``, ``grf_vertical``...) maps to a model signal.
+
+    ``model_value = scale * reference_value + offset`` after converting the
+    reference to ``unit``; ``channel`` is the label inside ``signal``.
+    """
+
+    quantity: str
+    signal: str
+    channel: str
+    unit: str
+    scale: float = 1.0
+    offset: float = 0.0
+
+
+class Model(Plugin):
+    """A model: named signals, capabilities and the views solvers need.
+
+    Call order: the constructor stores settings; ``signals()`` may be called
+    at any time and must not build heavy views; views (``casadi_view()``,
+    ``mujoco_view()`` for models that declare those capabilities) are built
+    lazily and cached in attributes ending in ``_``.
+    """
+
+    family = "models"
+    #: What the model offers to solvers, e.g. ``{"casadi", "mujoco"}``.
+    capabilities: ClassVar[frozenset[str]] = frozenset()
+
+    def signals(self) -> dict[str, SignalInfo]:
+        """Named signals this model provides, by name."""
+        sig = self._signals()
+        for name, info in sig.items():
+            if name != info.name:
+                raise TypeError(f"model {self.plugin_name!r}: signal key {name!r} != {info.name!r}")
+        return dict(sig)
+
+    @abstractmethod
+    def _signals(self) -> Mapping[str, SignalInfo]: ...
+
+    def reference_maps(self) -> dict[str, ReferenceMap]:
+        """Reference quantities the model can be compared with, by quantity name."""
+        return {}
+
+
+# ----------------------------------------------------------------- objectives
+class Objective(Plugin):
+    """One criterion of the lower level, written once over named model signals.
+
+    ``kind = "integral"``: ``J = (1/d) * integral of integrand dt`` over the
+    simulated (half) cycle, ``d`` the distance travelled when
+    ``per_distance`` is true (seed 000, equation 1).  ``kind = "terminal"``:
+    ``J = integrand`` at the last node (used by analytic test problems).
+
+    ``_integrand`` receives, for one node, a mapping from signal name to a
+    CasADi column (``SX``/``MX``) of that signal's size and returns a scalar
+    expression.  The same definition is used symbolically inside collocation
+    and numerically on a recorded trajectory (``evaluate``), through a CasADi
+    ``Function`` mapped over the nodes.  ``_integrand`` must not mutate the
+    mapping.
+    """
+
+    family = "objectives"
+    kind: ClassVar[Literal["integral", "terminal"]] = "integral"
+    #: Signals the integrand reads; override ``required_signals`` when they
+    #: depend on parameters.
+    signals: ClassVar[tuple[str, ...]] = ()
+    per_distance: ClassVar[bool] = True
+    unit: ClassVar[str] = ""
+
+    def required_signals(self) -> tuple[str, ...]:
+        return tuple(self.signals)
+
+    def check_model(self, model: Model) -> None:
+        """Raise :class:`InputError` when ``model`` lacks a signal this objective needs."""
+        available = model.signals()
+        for name in self.required_signals():
+            if name not in available:
+                raise InputError(
+                    f"objective {self.plugin_name!r} needs signal {name!r}, which model "
+                    f"{model.plugin_name!r} does not provide; it provides: "
+                    f"{', '.join(sorted(available)) or '(none)'}"
+                )
+
+    def integrand(self, s: Mapping[str, Any]) -> Any:
+        """The scalar integrand (or terminal value) for one node's signals ``s``."""
+        missing = [n for n in self.required_signals() if n not in s]
+        if missing:
+            raise InputError(f"objective {self.plugin_name!r}: missing signals {missing}")
+        out = self._integrand(s)
+        shape = getattr(out, "shape", ())
+        if shape not in ((), (1, 1), (1,)):
+            raise TypeError(
+                f"objective {self.plugin_name!r}: _integrand must return a scalar, got shape {shape}"
+            )
+        return out
+
+    @abstractmethod
+    def _integrand(self, s: Mapping[str, Any]) -> Any: ...
+
+    def evaluate(self, trajectory: Trajectory) -> float:
+        """Value of the objective on a recorded trajectory (a number)."""
+        import casadi as ca
+
+        names = self.required_signals()
+        for n in names:
+            if n not in trajectory.signals:
+                raise InputError(
+                    f"objective {self.plugin_name!r} needs signal {n!r}, not in the trajectory "
+                    f"(it has: {', '.join(sorted(trajectory.signals))})"
+                )
+        data = [np.atleast_2d(np.asarray(trajectory.signals[n], dtype=float)) for n in names]
+        syms = {n: ca.SX.sym(n, d.shape[0]) for n, d in zip(names, data)}
+        f = ca.Function("integrand", [syms[n] for n in names], [self.integrand(syms)])
+        n_nodes = data[0].shape[1] if data else 1
+        if self.kind == "terminal":
+            return float(f(*[d[:, -1] for d in data]))
+        values = np.asarray(f.map(n_nodes)(*data)).ravel()
+        t = np.asarray(trajectory.time, dtype=float)
+        total = float(np.trapezoid(values, t))
+        if self.per_distance:
+            if not trajectory.distance > 0:
+                raise InputError(
+                    f"objective {self.plugin_name!r}: distance travelled must be > 0, "
+                    f"got {trajectory.distance}"
+                )
+            total /= trajectory.distance
+        return total
+
+
+# ------------------------------------------------------------- scalarisation
+class Scalarization(Plugin):
+    """Combines normalised objective values ``Jn`` (length ``n_obj``) with weights ``w``.
+
+    ``formulate(Jn, w, t)`` returns ``(objective, constraints)`` where every
+    constraint expression must be ``<= 0``; ``t`` is the epigraph variable
+    (a scalar symbol) that solvers create when ``uses_epigraph`` is true, and
+    ``None`` otherwise.  It works on numbers and CasADi expressions alike.
+    ``value(Jn, w)`` is the scalarised value of a known objective vector.
+    """
+
+    family = "scalarizations"
+    uses_epigraph: ClassVar[bool] = False
+
+    def formulate(self, Jn: Sequence[Any], w: np.ndarray, t: Any = None) -> tuple[Any, list[Any]]:
+        w = np.asarray(w, dtype=float)
+        if len(Jn) != len(w):
+            raise InputError(f"{len(w)} weights for {len(Jn)} objectives")
+        if self.uses_epigraph and t is None:
+            raise TypeError(f"scalarization {self.plugin_name!r} needs an epigraph variable t")
+        return self._formulate(list(Jn), w, t)
+
+    @abstractmethod
+    def _formulate(self, Jn: list[Any], w: np.ndarray, t: Any) -> tuple[Any, list[Any]]: ...
+
+    def value(self, Jn: Sequence[float], w: np.ndarray) -> float:
+        """Scalarised value of a known normalised objective vector."""
+        Jn = [float(v) for v in Jn]
+        if self.uses_epigraph:
+            # the smallest t that satisfies every constraint
+            t = max(float(wi) * ji for wi, ji in zip(w, Jn))
+            obj, cons = self.formulate(Jn, w, t)
+            return float(obj)
+        obj, _ = self.formulate(Jn, w, None)
+        return float(obj)
+
+
+# -------------------------------------------------------------- normalisation
+@dataclass(frozen=True)
+class Normalization:
+    """``Jn = (J - utopia) / (nadir - utopia)``, per objective.
+
+    A span of zero (degenerate anchors) is replaced by 1 so that nothing is
+    divided by zero; the stored utopia and nadir stay as computed.
+    """
+
+    utopia: np.ndarray
+    nadir: np.ndarray
+
+    @staticmethod
+    def identity(n_obj: int) -> Normalization:
+        return Normalization(np.zeros(n_obj), np.ones(n_obj))
+
+    @property
+    def span(self) -> np.ndarray:
+        span = np.asarray(self.nadir, dtype=float) - np.asarray(self.utopia, dtype=float)
+        return np.where(np.abs(span) > 1e-12, span, 1.0)
+
+    def apply(self, J: Sequence[Any]) -> list[Any]:
+        return [(j - u) / s for j, u, s in zip(J, self.utopia, self.span)]
+
+
+def check_weights(w: Any, n_obj: int, *, what: str = "weights") -> np.ndarray:
+    """Validate a weight vector on the simplex and return it as a float array."""
+    try:
+        arr = np.asarray(w, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise InputError(f"{what} must be a list of numbers; got {w!r}") from None
+    if arr.size != n_obj:
+        raise InputError(f"{what} must have {n_obj} entries (one per objective); got {arr.size}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{what} must be finite; got {arr.tolist()}")
+    if np.any(arr < 0):
+        raise InputError(f"{what} must be >= 0; got {arr.tolist()}")
+    if not math.isclose(float(arr.sum()), 1.0, abs_tol=1e-6):
+        raise InputError(f"{what} must sum to 1; got {arr.tolist()} (sum {arr.sum():.6g})")
+    return arr
+
+
+@dataclass
+class Problem:
+    """Everything a lower-level solver needs besides the weights.
+
+    ``token`` identifies the problem (a hash of the study's lower-level
+    configuration) so that worker processes can cache what they build from it.
+    """
+
+    model: Model
+    objectives: list[Objective]
+    scalarization: Scalarization
+    normalization: Normalization
+    token: str = ""
+    settings: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_obj(self) -> int:
+        return len(self.objectives)
+
+    def objective_names(self) -> list[str]:
+        """Unique display names of the objectives (``name`` or ``name#k`` on repeats)."""
+        names: list[str] = []
+        for obj in self.objectives:
+            base = obj.plugin_name or type(obj).__name__
+            k, name = 1, base
+            while name in names:
+                k += 1
+                name = f"{base}#{k}"
+            names.append(name)
+        return names
+
+
+# -------------------------------------------------------------------- solvers
+class Solver(Plugin):
+    """A lower-level solver: weights -> predicted gait (a :class:`SolveResult`).
+
+    ``solve`` validates ``w`` (length, >= 0, sums to 1) and the model's
+    capabilities, calls ``_solve``, times it and turns any exception raised by
+    ``_solve`` into a ``FAIL`` result carrying the message: a failed solve is
+    data and never crashes a study.  A result claiming ``COMPLETE`` with a
+    non-finite objective vector is turned into ``FAIL``.
+
+    ``warm_start`` is a previous result of the same problem (the runner passes
+    the one with the nearest weights), or ``None``.  ``_solve`` must not
+    mutate it.  ``seed`` makes stochastic solvers reproducible.
+    """
+
+    family = "solvers"
+    #: Model capabilities this solver needs (checked when a study is built).
+    requires: ClassVar[frozenset[str]] = frozenset()
+
+    def check_model(self, model: Model) -> None:
+        missing = set(self.requires) - set(model.capabilities)
+        if missing:
+            raise InputError(
+                f"solver {self.plugin_name!r} needs a model with {sorted(missing)}; model "
+                f"{model.plugin_name!r} offers {sorted(model.capabilities) or 'nothing'}"
+            )
+
+    def solve(
+        self,
+        problem: Problem,
+        w: Any,
+        *,
+        warm_start: SolveResult | None = None,
+        seed: int = 0,
+        normalize: bool = True,
+    ) -> SolveResult:
+        import time
+
+        w = check_weights(w, problem.n_obj)
+        self.check_model(problem.model)
+        start = time.perf_counter()
+        try:
+            result = self._solve(problem, w, warm_start=warm_start, seed=seed, normalize=normalize)
+        except InputError:
+            raise
+        except Exception as exc:  # a failed solve is data
+            result = SolveResult.failed(f"{type(exc).__name__}: {exc}", status="exception")
+        result.wall_time = time.perf_counter() - start
+        if result.state == "COMPLETE":
+            F = np.asarray(result.F, dtype=float)
+            if F.shape != (problem.n_obj,) or not np.all(np.isfinite(F)):
+                result = SolveResult.failed(
+                    f"solver returned a non-finite or mis-shaped objective vector {F.tolist()}",
+                    status="invalid_F",
+                    wall_time=result.wall_time,
+                )
+            else:
+                result.F_norm = np.asarray(problem.normalization.apply(F), dtype=float)
+        return result
+
+    @abstractmethod
+    def _solve(
+        self,
+        problem: Problem,
+        w: np.ndarray,
+        *,
+        warm_start: SolveResult | None,
+        seed: int,
+        normalize: bool,
+    ) -> SolveResult: ...
+
+
+# ------------------------------------------------------------------- searches
+class Search(Plugin):
+    """An upper-level search over weight vectors, ask/tell.
+
+    Call order: ``start(n_obj, seed)`` once; then repeatedly ``ask()`` and
+    ``tell(W, fitness)``, exactly one ``tell`` per non-empty ``ask``, with the
+    rows of ``W`` in the order asked.  ``ask`` returns an array of shape
+    ``(n, n_obj)`` of weight vectors on the simplex; an empty array means
+    the search is finished.  ``fitness`` has shape ``(n, n_fit)``: the
+    deviations of the predictions (a failed evaluation carries the study's
+    penalty value, never NaN).  A search must be deterministic given ``seed``
+    and the told values: the runner resumes a study by replaying it.
+    """
+
+    family = "searches"
+    #: True when the search needs a fitness (a reference) to proceed.
+    needs_fitness: ClassVar[bool] = False
+    #: How many fitness values per evaluation the search uses (1 or "any").
+    n_fit: ClassVar[int | str] = 1
+
+    def start(self, n_obj: int, seed: int) -> None:
+        if n_obj < 1:
+            raise InputError(f"a search needs at least one objective; got {n_obj}")
+        self.n_obj_ = int(n_obj)
+        self.seed_ = int(seed)
+        self.n_told_ = 0
+        self.pending_: np.ndarray | None = None
+        self._start(self.n_obj_, self.seed_)
+
+    def _start(self, n_obj: int, seed: int) -> None:  # noqa: B027 - optional hook
+        """Initialise the search state (optional)."""
+
+    def ask(self) -> np.ndarray:
+        if not hasattr(self, "n_obj_"):
+            raise RuntimeError("Search.start must be called before ask")
+        if self.pending_ is not None:
+            raise RuntimeError("tell must be called once per ask before the next ask")
+        W = np.atleast_2d(np.asarray(self._ask(), dtype=float))
+        if W.size == 0:
+            return np.zeros((0, self.n_obj_))
+        for row in W:
+            check_weights(row, self.n_obj_, what=f"weights asked by search {self.plugin_name!r}")
+        self.pending_ = W
+        return W
+
+    @abstractmethod
+    def _ask(self) -> np.ndarray: ...
+
+    def tell(self, W: np.ndarray, fitness: np.ndarray) -> None:
+        if self.pending_ is None:
+            raise RuntimeError("tell called without a pending ask")
+        W = np.atleast_2d(np.asarray(W, dtype=float))
+        if W.shape != self.pending_.shape or not np.allclose(W, self.pending_):
+            raise RuntimeError("tell must receive the weights of the last ask, in order")
+        fitness = np.asarray(fitness, dtype=float).reshape(len(W), -1)
+        if np.any(np.isnan(fitness)):
+            raise InputError("fitness contains NaN; failed evaluations must carry the penalty value")
+        self.pending_ = None
+        self.n_told_ += len(W)
+        self._tell(W, fitness)
+
+    def _tell(self, W: np.ndarray, fitness: np.ndarray) -> None:  # noqa: B027 - optional hook
+        """Update the search state with the fitness of the asked weights (optional)."""
+
+
+# -------------------------------------------------------------------- metrics
+class Metric(Plugin):
+    """A deviation between a predicted gait and reference data (lower is better).
+
+    ``evaluate(trajectory, reference)`` returns a finite float >= 0.  The
+    trajectory's ``cycle`` signals (on its ``percent`` grid) are compared with
+    the reference quantities through the model's :class:`ReferenceMap`.
+    """
+
+    family = "metrics"
+
+    def evaluate(self, trajectory: Trajectory, reference: Any, model: Model) -> float:
+        value = float(self._evaluate(trajectory, reference, model))
+        if not math.isfinite(value) or value < 0:
+            raise ValueError(f"metric {self.plugin_name!r} returned {value}; must be finite and >= 0")
+        return value
+
+    @abstractmethod
+    def _evaluate(self, trajectory: Trajectory, reference: Any, model: Model) -> float: ...
+
