@@ -255,16 +255,17 @@ class Scalarization(Plugin):
     family = "scalarizations"
     uses_epigraph: ClassVar[bool] = False
 
-    def formulate(self, Jn: Sequence[Any], w: np.ndarray, t: Any = None) -> tuple[Any, list[Any]]:
-        w = np.asarray(w, dtype=float)
-        if len(Jn) != len(w):
-            raise InputError(f"{len(w)} weights for {len(Jn)} objectives")
+    def formulate(self, Jn: Sequence[Any], w: Any, t: Any = None) -> tuple[Any, list[Any]]:
+        """``w`` is a 1-D array of numbers or a CasADi column of parameters."""
+        n_w = int(w.shape[0]) if hasattr(w, "shape") else len(w)
+        if len(Jn) != n_w:
+            raise InputError(f"{n_w} weights for {len(Jn)} objectives")
         if self.uses_epigraph and t is None:
             raise TypeError(f"scalarization {self.plugin_name!r} needs an epigraph variable t")
-        return self._formulate(list(Jn), w, t)
+        return self._formulate(list(Jn), [w[i] for i in range(n_w)], t)
 
     @abstractmethod
-    def _formulate(self, Jn: list[Any], w: np.ndarray, t: Any) -> tuple[Any, list[Any]]: ...
+    def _formulate(self, Jn: list[Any], w: list[Any], t: Any) -> tuple[Any, list[Any]]: ...
 
     def value(self, Jn: Sequence[float], w: np.ndarray) -> float:
         """Scalarised value of a known normalised objective vector."""
@@ -272,9 +273,9 @@ class Scalarization(Plugin):
         if self.uses_epigraph:
             # the smallest t that satisfies every constraint
             t = max(float(wi) * ji for wi, ji in zip(w, Jn))
-            obj, cons = self.formulate(Jn, w, t)
+            obj, _ = self.formulate(Jn, np.asarray(w, dtype=float), t)
             return float(obj)
-        obj, _ = self.formulate(Jn, w, None)
+        obj, _ = self.formulate(Jn, np.asarray(w, dtype=float), None)
         return float(obj)
 
 

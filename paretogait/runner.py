@@ -1,0 +1,505 @@
+"""The study runner: builds a study from its file, runs the ask/tell loop,
+dispatches evaluations through an executor and is the only writer of the
+HDF5 study file.
+
+Order of a run:
+
+1. build every plugin from the study file (errors here are the user's: bad
+   names, settings, weights, a missing reference file) and check that they
+   fit together (objective signals, solver capabilities, search fitness);
+2. create the study file, or open it when resuming (the study file must be
+   the same study: same lower level, search and reference);
+3. normalisation: for ``kind = "anchors"``, one single-objective solve per
+   objective (weighted sum with ``w = e_i``, raw objectives) gives the utopia
+   (``min_i J_j``) and nadir (``max_i J_j``) points, stored once per study;
+4. the search loop: ``ask`` a batch, answer weights that were already
+   evaluated from the store (identical weights are never solved twice),
+   solve the others in parallel, store each result as soon as it arrives,
+   ``tell`` the batch.  Each new solve is warm-started from the stored
+   evaluation with the nearest weights.  A resumed study replays the search
+   from its seed: every stored evaluation is answered from the file.
+
+A failed evaluation is stored as ``FAIL`` with its reason; the search is
+told the study's penalty value (``[reference] penalty``, default 1000) for
+each of its fitness entries, so a failure never poisons a search with NaN.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+import time
+import zlib
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, Future, wait
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from paretogait import registry
+from paretogait.config import StudySpec, load_study_file
+from paretogait.errors import ConfigError, InputError, ParetogaitError, ReferenceError_, StoreError
+from paretogait.executors import make_executor
+from paretogait.interfaces import Metric, Model, Normalization, Objective, Problem, Search, Solver
+from paretogait.records import Evaluation, SolveResult
+from paretogait.storage import StudyStore, worker_id
+
+__all__ = ["Study", "StudySummary", "BuiltStudy", "build_study", "Task", "run_task"]
+
+_ROUND = 12  # decimals of a weight vector's identity
+
+
+def weight_key(w: np.ndarray, role: str = "search") -> tuple[Any, ...]:
+    return (role, *np.round(np.asarray(w, dtype=float), _ROUND).tolist())
+
+
+def weight_seed(base: int, w: np.ndarray) -> int:
+    """A deterministic per-evaluation seed from the study seed and the weights."""
+    digest = zlib.crc32(np.round(np.asarray(w, dtype=float), _ROUND).tobytes())
+    return (int(base) * 1_000_003 + digest) % (2**31 - 1)
+
+
+@dataclass
+class BuiltStudy:
+    """The plugins of a study, built and checked."""
+
+    spec: StudySpec
+    model: Model
+    objectives: list[Objective]
+    problem: Problem
+    solver: Solver
+    search: Search
+    metrics: list[Metric]
+    metric_labels: list[str]
+    reference: Any
+    plugins: list[dict[str, Any]]
+
+    @property
+    def n_obj(self) -> int:
+        return len(self.objectives)
+
+
+def _canonical(spec: StudySpec, *, exclude: set[str]) -> str:
+    data = spec.model_dump(exclude={"source_text", "base_dir", *exclude})
+    return json.dumps(data, sort_keys=True, default=str)
+
+
+def _plugin_record(family: str, name: str, obj: Any) -> dict[str, Any]:
+    entry = registry.entries(family).get(name)
+    return {
+        "family": family,
+        "name": name,
+        "distribution": entry.distribution if entry else "?",
+        "version": entry.version if entry else "?",
+        "params": obj.get_params(),
+    }
+
+
+def build_study(spec: StudySpec) -> BuiltStudy:
+    """Build and cross-check every plugin of a study (no solving)."""
+    plugins: list[dict[str, Any]] = []
+
+    def make(family: str, section: Any, where: str) -> Any:
+        obj = registry.create(family, section.name, section.params, where=where)
+        plugins.append(_plugin_record(family, section.name, obj))
+        return obj
+
+    model: Model = make("models", spec.model, "model")
+    objectives: list[Objective] = [
+        make("objectives", s, f"objectives[{i}]") for i, s in enumerate(spec.objectives)
+    ]
+    for obj in objectives:
+        obj.check_model(model)
+    scal = make("scalarizations", spec.scalarization, "scalarization")
+    solver: Solver = make("solvers", spec.solver, "solver")
+    solver.check_model(model)
+    search: Search = make("searches", spec.search, "search")
+
+    n_obj = len(objectives)
+    norm_spec = spec.normalization
+    if norm_spec.kind == "fixed":
+        assert norm_spec.utopia is not None and norm_spec.nadir is not None
+        for key, values in (("utopia", norm_spec.utopia), ("nadir", norm_spec.nadir)):
+            if len(values) != n_obj:
+                raise ConfigError(
+                    f"normalization.{key} must have {n_obj} entries (one per objective); "
+                    f"got {len(values)}"
+                )
+        normalization = Normalization(np.array(norm_spec.utopia), np.array(norm_spec.nadir))
+    else:
+        normalization = Normalization.identity(n_obj)
+
+    reference = None
+    metrics: list[Metric] = []
+    labels: list[str] = []
+    if spec.reference is not None:
+        ref_path = spec.resolve(spec.reference.path)
+        if not ref_path.is_file():
+            raise ReferenceError_(f"reference file not found: {ref_path}")
+        from paretogait.reference import load_reference
+
+        reference = load_reference(ref_path)
+        for i, m in enumerate(spec.reference.metrics):
+            metrics.append(make("metrics", m, f"reference.metrics[{i}]"))
+            labels.append(m.label or m.name)
+        if not metrics:
+            raise ConfigError("reference.metrics: list at least one metric (e.g. name = 'rms_sd')")
+    if search.needs_fitness and reference is None:
+        raise ConfigError(
+            f"search {spec.search.name!r} minimises a deviation from reference data: "
+            f"add a [reference] section with a path and metrics"
+        )
+    try:
+        search.start(n_obj, spec.study.seed)
+    except InputError as exc:
+        raise ConfigError(str(exc)) from None
+
+    token = hashlib.sha256(
+        _canonical(spec, exclude={"executor", "storage", "study", "search"}).encode()
+    ).hexdigest()[:16]
+    problem = Problem(model=model, objectives=objectives, scalarization=scal,
+                      normalization=normalization, token=token)
+    names = problem.objective_names()
+    for i, obj in enumerate(objectives):
+        if not obj.plugin_name:
+            obj.plugin_name = names[i]
+    return BuiltStudy(spec, model, objectives, problem, solver, search, metrics, labels,
+                      reference, plugins)
+
+
+# ---------------------------------------------------------------------- tasks
+@dataclass
+class Task:
+    """One evaluation to run in a worker (pickled to it)."""
+
+    solver: Solver
+    problem: Problem
+    w: np.ndarray
+    seed: int
+    role: str = "search"
+    warm_start: SolveResult | None = None
+    normalize: bool = True
+    metrics: list[Metric] = field(default_factory=list)
+    reference: Any = None
+
+
+@dataclass
+class TaskResult:
+    result: SolveResult
+    deviations: np.ndarray
+    worker: str
+
+
+def run_task(task: Task) -> TaskResult:
+    """Solve one weight vector and compute its deviations (runs in a worker)."""
+    try:
+        result = task.solver.solve(task.problem, task.w, warm_start=task.warm_start,
+                                   seed=task.seed, normalize=task.normalize)
+    except ParetogaitError as exc:
+        result = SolveResult.failed(str(exc), status="input_error")
+    deviations = np.full(len(task.metrics), np.nan)
+    if result.state == "COMPLETE" and task.metrics:
+        if result.trajectory is None:
+            result = replace(SolveResult.failed("solver returned no trajectory to compare",
+                                                status="no_trajectory"),
+                             wall_time=result.wall_time, iterations=result.iterations)
+        else:
+            try:
+                deviations = np.array([
+                    m.evaluate(result.trajectory, task.reference, task.problem.model)
+                    for m in task.metrics
+                ])
+            except Exception as exc:  # stored as a failed evaluation, with the reason
+                result = SolveResult(
+                    state="FAIL", F=result.F, status="metric_error",
+                    message=f"deviation metric failed: {type(exc).__name__}: {exc}",
+                    iterations=result.iterations, wall_time=result.wall_time,
+                    trajectory=result.trajectory, solution=result.solution,
+                )
+    return TaskResult(result, deviations, worker_id())
+
+
+# ---------------------------------------------------------------------- study
+@dataclass
+class StudySummary:
+    """What a run did."""
+
+    path: Path
+    n_evaluations: int
+    n_new: int
+    n_failed: int
+    best_eval_id: int | None
+    best_fitness: float | None
+    pareto_objective: list[int]
+    wall_time: float
+
+
+class Study:
+    """A named, persistent study: create, load, resume, run.
+
+    ``Study.from_file(path, out=..., resume=False)`` builds the study (every
+    check that needs no solve) and remembers where to store it;
+    ``run()`` creates the HDF5 file, or continues it when ``resume`` is true
+    (``load_if_exists`` semantics: a missing file is simply created).
+    """
+
+    def __init__(self, spec: StudySpec, *, out: str | Path | None = None,
+                 resume: bool = False) -> None:
+        self.spec = spec
+        self.built = build_study(spec)
+        if out is None:
+            out = spec.resolve(spec.storage.path) if spec.storage.path else Path(
+                f"{spec.study.name}.h5"
+            )
+        self.path = Path(out)
+        self.resume = resume
+        if self.path.exists() and not resume:
+            raise StoreError(
+                f"{self.path} already exists; continue it with --resume or choose another --out"
+            )
+
+    @classmethod
+    def from_file(cls, path: str | Path, *, out: str | Path | None = None,
+                  resume: bool = False) -> Study:
+        return cls(load_study_file(path), out=out, resume=resume)
+
+    # -------------------------------------------------------------- helpers
+    def _open_store(self) -> StudyStore:
+        b = self.built
+        if self.path.exists():
+            store = StudyStore.open(self.path, "a")
+            stored_text = store.attrs.get("study_text", "")
+            try:
+                from paretogait.config import parse_study
+
+                stored = parse_study(stored_text, source=str(self.path), base_dir=self.spec.base_dir)
+            except ParetogaitError:
+                store.close()
+                raise StoreError(f"{self.path}: the stored study file text cannot be parsed") from None
+            excl = {"executor", "storage"}
+            if _canonical(stored, exclude=excl) != _canonical(self.spec, exclude=excl):
+                store.close()
+                raise StoreError(
+                    f"{self.path} holds a different study than the one given (its study file "
+                    f"differs outside [executor]/[storage]); choose another --out"
+                )
+            return store
+        return StudyStore.create(
+            self.path,
+            study_text=self.spec.source_text,
+            study_name=self.spec.study.name,
+            objective_names=b.problem.objective_names(),
+            metric_labels=b.metric_labels,
+            plugins=b.plugins,
+            problem_token=b.problem.token,
+        )
+
+    def _fitness(self, ev: Evaluation) -> np.ndarray:
+        """The search's fitness of an evaluation (penalty for failures)."""
+        b = self.built
+        penalty = self.spec.reference.penalty if self.spec.reference else 1.0e3
+        if b.metrics:
+            dev = np.where(np.isfinite(ev.deviations), ev.deviations, penalty)
+            if ev.state != "COMPLETE":
+                dev = np.full(len(b.metrics), penalty)
+            return np.array([dev.sum()]) if b.search.n_fit == 1 else dev
+        if ev.state != "COMPLETE" or ev.result.F_norm is None:
+            return np.full(b.n_obj, penalty)
+        return np.asarray(ev.result.F_norm, dtype=float)
+
+    # ------------------------------------------------------------------ run
+    def run(self, *, progress: bool | None = None,
+            on_stored: Callable[[Evaluation, int], None] | None = None) -> StudySummary:
+        """Run (or continue) the study to the end of its search."""
+        t0 = time.perf_counter()
+        b = self.built
+        spec = self.spec
+        store = self._open_store()
+        try:
+            cols = store.read_columns()
+            done: dict[tuple[Any, ...], Evaluation] = {}
+            for row in range(len(cols["eval_id"])):
+                result = store.read_result(row, cols)
+                ev = Evaluation(
+                    eval_id=int(cols["eval_id"][row]), w=np.asarray(cols["w"][row]),
+                    result=result, deviations=np.asarray(cols["deviations"][row]),
+                    role=str(cols["role"][row]), worker=str(cols["worker"][row]),
+                    seed=int(cols["seed"][row]),
+                )
+                done[weight_key(ev.w, ev.role)] = ev
+            next_id = int(cols["eval_id"].max()) + 1 if len(cols["eval_id"]) else 0
+            n_new = 0
+            reporter = _Reporter(progress, spec.study.name)
+
+            def store_one(ev: Evaluation) -> None:
+                nonlocal n_new
+                store.append(ev, store_trajectory=spec.storage.trajectories)
+                ev.result.trajectory = None  # keep the runner's memory small
+                done[weight_key(ev.w, ev.role)] = ev
+                n_new += 1
+                reporter.stored(ev, store.n_committed)
+                if on_stored is not None:
+                    on_stored(ev, store.n_committed)
+
+            with make_executor(spec.executor) as (executor, n_workers):
+                reporter.start(n_workers, spec.executor.kind)
+                # --------------------------------------------- normalisation
+                if spec.normalization.kind == "anchors":
+                    norm = store.read_normalization()
+                    if norm is None:
+                        norm = self._anchors(executor, done, store_one, lambda: next_id)
+                        next_id = max(next_id, max(e.eval_id for e in done.values()) + 1)
+                        store.write_normalization(norm, kind="anchors")
+                    b.problem.normalization = norm
+                elif store.read_normalization() is None:
+                    store.write_normalization(b.problem.normalization, kind=spec.normalization.kind)
+
+                # ------------------------------------------------ the search
+                b.search.start(b.n_obj, spec.study.seed)
+                while True:
+                    W = b.search.ask()
+                    if len(W) == 0:
+                        break
+                    reporter.batch(len(W))
+                    keys = [weight_key(w) for w in W]
+                    todo: dict[tuple[Any, ...], np.ndarray] = {}
+                    for k, w in zip(keys, W):
+                        if k not in done and k not in todo:
+                            todo[k] = w
+                    pending: dict[Future, tuple[tuple[Any, ...], np.ndarray, int, int]] = {}
+                    for k, w in todo.items():
+                        seed = weight_seed(spec.study.seed, w)
+                        task = Task(b.solver, b.problem, w, seed, "search",
+                                    self._nearest(done, w), True, b.metrics, b.reference)
+                        pending[executor.submit(run_task, task)] = (k, w, next_id, seed)
+                        next_id += 1
+                    while pending:
+                        finished, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+                        for fut in finished:
+                            k, w, eval_id, seed = pending.pop(fut)
+                            store_one(self._evaluation(fut, eval_id, w, "search", seed))
+                    fitness = np.array([self._fitness(done[k]) for k in keys])
+                    b.search.tell(W, fitness)
+                reporter.finish()
+            stored = store.read()
+        finally:
+            store.close()
+        return self._summary(stored, n_new, time.perf_counter() - t0)
+
+    def _evaluation(self, fut: Future, eval_id: int, w: np.ndarray, role: str,
+                    seed: int) -> Evaluation:
+        try:
+            tr: TaskResult = fut.result()
+            return Evaluation(eval_id, w, tr.result, tr.deviations, role, tr.worker, seed)
+        except Exception as exc:  # the worker died or the task could not be sent
+            res = SolveResult.failed(f"evaluation could not run: {type(exc).__name__}: {exc}",
+                                     status="worker_error")
+            return Evaluation(eval_id, w, res, np.full(len(self.built.metrics), np.nan), role,
+                              "", seed)
+
+    def _nearest(self, done: dict[tuple[Any, ...], Evaluation], w: np.ndarray) -> SolveResult | None:
+        best, best_d = None, np.inf
+        for ev in done.values():
+            if ev.role != "search" or ev.state != "COMPLETE" or not ev.result.solution:
+                continue
+            d = float(np.linalg.norm(ev.w - w))
+            if d < best_d:
+                best, best_d = ev.result, d
+        if best is None:
+            return None
+        return SolveResult(state=best.state, F=best.F, status=best.status,
+                           solution=best.solution, F_norm=best.F_norm)
+
+    def _anchors(self, executor: Any, done: dict[tuple[Any, ...], Evaluation],
+                 store_one: Callable[[Evaluation], None],
+                 first_id: Callable[[], int]) -> Normalization:
+        b = self.built
+        n = b.n_obj
+        ws = registry.create("scalarizations", "weighted_sum", {}, where="normalization")
+        anchor_problem = replace(b.problem, scalarization=ws,
+                                 normalization=Normalization.identity(n),
+                                 token=b.problem.token + ":anchor")
+        eval_id = first_id()
+        pending: dict[Future, tuple[np.ndarray, int, int]] = {}
+        for i in range(n):
+            w = np.eye(n)[i]
+            k = weight_key(w, "anchor")
+            if k in done and done[k].state == "COMPLETE":
+                continue
+            seed = weight_seed(self.spec.study.seed, w)
+            task = Task(b.solver, anchor_problem, w, seed, "anchor", None, False, b.metrics,
+                        b.reference)
+            pending[executor.submit(run_task, task)] = (w, eval_id, seed)
+            eval_id += 1
+        while pending:
+            finished, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+            for fut in finished:
+                w, eid, seed = pending.pop(fut)
+                store_one(self._evaluation(fut, eid, w, "anchor", seed))
+        F = []
+        for i in range(n):
+            ev = done[weight_key(np.eye(n)[i], "anchor")]
+            if ev.state != "COMPLETE":
+                raise InputError(
+                    f"the anchor solve of objective {i} ({b.problem.objective_names()[i]}) failed: "
+                    f"{ev.result.message or ev.result.status}; normalisation needs every anchor "
+                    f"(set [normalization] kind = 'fixed' or 'none' to skip anchors)"
+                )
+            F.append(np.asarray(ev.result.F, dtype=float))
+        A = np.array(F)
+        return Normalization(utopia=A.min(axis=0), nadir=A.max(axis=0))
+
+    def _summary(self, stored: Any, n_new: int, wall: float) -> StudySummary:
+        cols = stored.columns
+        search_rows = stored.rows("search")
+        failed = int(np.sum(cols["state"][search_rows] != "COMPLETE"))
+        best_id = best_fit = None
+        if self.built.metrics and len(search_rows):
+            dev = cols["deviations"][search_rows].sum(axis=1)
+            ok = np.isfinite(dev)
+            if ok.any():
+                i = search_rows[ok][np.argmin(dev[ok])]
+                best_id, best_fit = int(cols["eval_id"][i]), float(np.nanmin(dev[ok]))
+        return StudySummary(self.path, len(search_rows), n_new, failed, best_id, best_fit,
+                            [int(x) for x in stored.pareto_objective], wall)
+
+
+class _Reporter:
+    """Progress: a rich bar on a terminal, one line per stored evaluation otherwise."""
+
+    def __init__(self, progress: bool | None, name: str) -> None:
+        self.tty = sys.stderr.isatty() if progress is None else progress
+        self.name = name
+        self.bar: Any = None
+        self.task: Any = None
+        self.quiet = progress is False
+
+    def start(self, workers: int, kind: str) -> None:
+        if self.tty and not self.quiet:
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+
+            self.bar = Progress("[bold]{task.description}", BarColumn(), MofNCompleteColumn(),
+                                TimeElapsedColumn(), transient=False)
+            self.bar.start()
+            self.task = self.bar.add_task(f"{self.name} ({workers} {kind} workers)", total=0)
+
+    def batch(self, n: int) -> None:
+        if self.bar is not None:
+            total = self.bar.tasks[0].total or 0
+            self.bar.update(self.task, total=total + n)
+
+    def stored(self, ev: Evaluation, n_committed: int) -> None:
+        if self.bar is not None:
+            if ev.role == "search":
+                self.bar.advance(self.task)
+        elif not self.quiet:
+            w = ", ".join(f"{x:.4g}" for x in ev.w)
+            print(f"stored evaluation {ev.eval_id} ({ev.role}) w=[{w}] {ev.state} "
+                  f"{ev.result.wall_time:.2f}s [{n_committed} in file]", flush=True)
+
+    def finish(self) -> None:
+        if self.bar is not None:
+            self.bar.stop()

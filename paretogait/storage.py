@@ -1,0 +1,502 @@
+"""The HDF5 study store (schema documented in ``docs/storage.md``).
+
+One process writes a study file: the study runner.  Workers return records.
+Every evaluation is appended and the file flushed before the next one is
+stored, so a study killed at any time keeps every evaluation that was
+stored before the kill.  The write protocol makes that hold even if the
+kill lands in the middle of an append:
+
+1. ragged arrays (trajectories, cycle signals, warm-start solutions) are
+   appended to their datasets, and their index rows written;
+2. the evaluation's row is written to every column of ``/evaluations``;
+3. the ``n_committed`` attributes are updated and the file flushed.
+
+Readers only look at the first ``n_committed`` rows; a writer that opens a
+file truncates whatever lies beyond them (a half-written append).
+
+Layout: root attributes (``format``, ``schema_version``, versions, the study
+file text, plugins), ``/normalization``, ``/evaluations/<column>``,
+``/ragged/<group>/<name>`` with ``/ragged_index/<column>``, ``/pareto``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import time
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from paretogait.errors import SchemaVersionError, StoreError
+from paretogait.interfaces import Normalization
+from paretogait.pareto import non_dominated
+from paretogait.records import Evaluation, SolveResult, Trajectory
+
+__all__ = ["SCHEMA_VERSION", "FORMAT", "StudyStore", "StoredStudy", "open_study", "worker_id"]
+
+SCHEMA_VERSION = 1
+FORMAT = "paretogait-study"
+
+_STR = None  # set lazily to h5py.string_dtype()
+
+
+def worker_id() -> str:
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def _h5py():
+    import h5py
+
+    global _STR
+    if _STR is None:
+        _STR = h5py.string_dtype("utf-8")
+    return h5py
+
+
+#: Scalar columns of /evaluations: name -> dtype kind ("i", "f", "s").
+_SCALAR_COLUMNS = {
+    "eval_id": "i",
+    "state": "s",
+    "role": "s",
+    "status": "s",
+    "message": "s",
+    "iterations": "i",
+    "wall_time": "f",
+    "worker": "s",
+    "seed": "i",
+    "distance": "f",
+    "timestamp": "f",
+}
+#: Vector columns: name -> width attribute.
+_VECTOR_COLUMNS = {"w": "n_obj", "F": "n_obj", "F_norm": "n_obj", "deviations": "n_dev"}
+
+
+@dataclass
+class StoredStudy:
+    """Arrays read from a study file (only committed rows)."""
+
+    attrs: dict[str, Any]
+    columns: dict[str, np.ndarray]
+    normalization: Normalization | None
+    pareto_objective: np.ndarray
+    pareto_deviation: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return len(self.columns["eval_id"])
+
+    @property
+    def objective_names(self) -> list[str]:
+        return list(json.loads(self.attrs["objective_names"]))
+
+    @property
+    def metric_labels(self) -> list[str]:
+        return list(json.loads(self.attrs["metric_labels"]))
+
+    def rows(self, role: str | None = None) -> np.ndarray:
+        roles = self.columns["role"]
+        return np.arange(self.n) if role is None else np.flatnonzero(roles == role)
+
+
+def _decode(arr: Any) -> np.ndarray:
+    a = np.asarray(arr)
+    if a.dtype.kind in ("O", "S"):
+        return np.array([x.decode() if isinstance(x, bytes) else str(x) for x in a], dtype=object)
+    return a
+
+
+class StudyStore:
+    """Reader/writer of one study file.
+
+    ``StudyStore.create(path, ...)`` makes a new file (refusing to overwrite);
+    ``StudyStore.open(path, mode="a")`` opens an existing one for appending
+    (the runner), ``mode="r"`` for reading.  Use as a context manager.
+    """
+
+    def __init__(self, path: Path, h5: Any, mode: str) -> None:
+        self.path = path
+        self.h5 = h5
+        self.mode = mode
+
+    # ----------------------------------------------------------- open/create
+    @classmethod
+    def create(cls, path: str | Path, *, study_text: str, study_name: str,
+               objective_names: Sequence[str], metric_labels: Sequence[str],
+               plugins: list[dict[str, Any]], problem_token: str) -> StudyStore:
+        h5py = _h5py()
+        path = Path(path)
+        if path.exists():
+            raise StoreError(f"{path} already exists; resume it with --resume or choose another --out")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        from paretogait import __version__
+
+        h5 = h5py.File(path, "w-")
+        a = h5.attrs
+        a["format"] = FORMAT
+        a["schema_version"] = SCHEMA_VERSION
+        a["paretogait_version"] = __version__
+        a["h5py_version"] = h5py.__version__
+        a["created"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+        a["study_name"] = study_name
+        a["study_text"] = study_text
+        a["problem_token"] = problem_token
+        a["objective_names"] = json.dumps(list(objective_names))
+        a["metric_labels"] = json.dumps(list(metric_labels))
+        a["plugins"] = json.dumps(plugins, default=str)
+        n_obj, n_dev = len(objective_names), len(metric_labels)
+        ev = h5.create_group("evaluations")
+        ev.attrs["n_committed"] = 0
+        for name, kind in _SCALAR_COLUMNS.items():
+            dtype = {"i": "i8", "f": "f8", "s": _STR}[kind]
+            ev.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(256,))
+        for name, width in _VECTOR_COLUMNS.items():
+            k = n_obj if width == "n_obj" else n_dev
+            # a zero-width column (no metrics) needs an unlimited second axis to be chunked
+            ev.create_dataset(name, shape=(0, k), maxshape=(None, k if k else None), dtype="f8",
+                              chunks=(256, max(k, 1)))
+        idx = h5.create_group("ragged_index")
+        idx.attrs["n_committed"] = 0
+        for name, dtype in (("eval_id", "i8"), ("start", "i8"), ("stop", "i8"), ("name", _STR)):
+            idx.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(1024,))
+        h5.create_group("ragged")
+        pareto = h5.create_group("pareto")
+        for name in ("objective", "deviation"):
+            pareto.create_dataset(name, shape=(0,), maxshape=(None,), dtype="i8", chunks=(256,))
+        h5.flush()
+        return cls(path, h5, "a")
+
+    @classmethod
+    def open(cls, path: str | Path, mode: str = "r") -> StudyStore:
+        h5py = _h5py()
+        path = Path(path)
+        if not path.exists():
+            raise StoreError(f"study file not found: {path}")
+        try:
+            h5 = h5py.File(path, mode)
+        except OSError as exc:
+            raise StoreError(f"{path} is not a paretogait study: not a readable HDF5 file ({exc})") from None
+        try:
+            check_header(path, h5)
+        except StoreError:
+            h5.close()
+            raise
+        store = cls(path, h5, mode)
+        if mode != "r":
+            store._truncate_uncommitted()
+        return store
+
+    def close(self) -> None:
+        if self.h5 is not None:
+            if self.mode != "r":
+                self.h5.flush()
+            self.h5.close()
+            self.h5 = None
+
+    def __enter__(self) -> StudyStore:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # ----------------------------------------------------------------- attrs
+    @property
+    def attrs(self) -> dict[str, Any]:
+        return {k: (v.decode() if isinstance(v, bytes) else v) for k, v in self.h5.attrs.items()}
+
+    @property
+    def n_committed(self) -> int:
+        return int(self.h5["evaluations"].attrs["n_committed"])
+
+    def write_normalization(self, norm: Normalization, *, kind: str) -> None:
+        if "normalization" in self.h5:
+            del self.h5["normalization"]
+        g = self.h5.create_group("normalization")
+        g.attrs["kind"] = kind
+        g.create_dataset("utopia", data=np.asarray(norm.utopia, dtype=float))
+        g.create_dataset("nadir", data=np.asarray(norm.nadir, dtype=float))
+        self.h5.flush()
+
+    def read_normalization(self) -> Normalization | None:
+        if "normalization" not in self.h5:
+            return None
+        g = self.h5["normalization"]
+        return Normalization(np.asarray(g["utopia"]), np.asarray(g["nadir"]))
+
+    # ---------------------------------------------------------------- append
+    def _truncate_uncommitted(self) -> None:
+        ev = self.h5["evaluations"]
+        n = int(ev.attrs["n_committed"])
+        for name in list(_SCALAR_COLUMNS) + list(_VECTOR_COLUMNS):
+            if ev[name].shape[0] != n:
+                ev[name].resize(n, axis=0)
+        idx = self.h5["ragged_index"]
+        m = int(idx.attrs["n_committed"])
+        for name in ("eval_id", "start", "stop", "name"):
+            if idx[name].shape[0] != m:
+                idx[name].resize(m, axis=0)
+        names = _decode(idx["name"][:m])
+        stops = np.asarray(idx["stop"][:m])
+        for path in self._ragged_paths():
+            sel = stops[names == path]
+            end = int(sel.max()) if sel.size else 0
+            ds = self.h5["ragged"][path]
+            if ds.shape[1] != end:
+                ds.resize(end, axis=1)
+        self.h5.flush()
+
+    def _ragged_paths(self) -> list[str]:
+        out: list[str] = []
+        self.h5["ragged"].visititems(
+            lambda name, obj: out.append(name) if hasattr(obj, "shape") else None
+        )
+        return out
+
+    def _append_ragged(self, path: str, data: np.ndarray, labels: Sequence[str] | None,
+                       unit: str | None) -> tuple[int, int]:
+        data = np.atleast_2d(np.asarray(data, dtype=float))
+        group = self.h5["ragged"]
+        if path not in group:
+            ds = group.create_dataset(path, shape=(data.shape[0], 0), maxshape=(data.shape[0], None),
+                                      dtype="f8", chunks=(data.shape[0], 4096))
+            if labels is not None:
+                ds.attrs["labels"] = json.dumps(list(labels))
+            if unit is not None:
+                ds.attrs["unit"] = unit
+        ds = group[path]
+        if ds.shape[0] != data.shape[0]:
+            raise StoreError(
+                f"ragged array {path!r} has {ds.shape[0]} channels in the file and {data.shape[0]} now"
+            )
+        start = ds.shape[1]
+        ds.resize(start + data.shape[1], axis=1)
+        ds[:, start:] = data
+        return start, start + data.shape[1]
+
+    def append(self, ev: Evaluation, *, store_trajectory: bool = True) -> None:
+        """Append one evaluation and flush (see the module docstring for the protocol)."""
+        if self.mode == "r":
+            raise StoreError(f"{self.path} is open read-only")
+        result = ev.result
+        index_rows: list[tuple[int, int, int, str]] = []
+
+        def put(path: str, data: np.ndarray, labels: Sequence[str] | None = None,
+                unit: str | None = None) -> None:
+            start, stop = self._append_ragged(path, data, labels, unit)
+            index_rows.append((ev.eval_id, start, stop, path))
+
+        traj = result.trajectory
+        if store_trajectory and traj is not None:
+            put("trajectory/time", traj.time[None, :], unit="s")
+            for name, arr in traj.signals.items():
+                put(f"trajectory/{name}", arr, traj.labels.get(name), traj.units.get(name))
+            if traj.percent is not None:
+                put("cycle/percent", traj.percent[None, :], unit="%")
+                for name, arr in traj.cycle.items():
+                    put(f"cycle/{name}", arr, traj.labels.get(name), traj.units.get(name))
+        for name, arr in result.solution.items():
+            put(f"solution/{name}", np.asarray(arr, dtype=float).ravel()[None, :])
+
+        idx = self.h5["ragged_index"]
+        m = int(idx.attrs["n_committed"])
+        if index_rows:
+            k = len(index_rows)
+            for col in ("eval_id", "start", "stop", "name"):
+                idx[col].resize(m + k, axis=0)
+            idx["eval_id"][m:] = [r[0] for r in index_rows]
+            idx["start"][m:] = [r[1] for r in index_rows]
+            idx["stop"][m:] = [r[2] for r in index_rows]
+            idx["name"][m:] = [r[3] for r in index_rows]
+
+        g = self.h5["evaluations"]
+        n = int(g.attrs["n_committed"])
+        n_obj = g["w"].shape[1]
+        n_dev = g["deviations"].shape[1]
+        F = np.full(n_obj, np.nan)
+        Fn = np.full(n_obj, np.nan)
+        if result.state == "COMPLETE":
+            F[:] = result.F
+            if result.F_norm is not None:
+                Fn[:] = result.F_norm
+        dev = np.full(n_dev, np.nan)
+        if len(ev.deviations):
+            dev[:] = ev.deviations
+        row: dict[str, Any] = {
+            "eval_id": ev.eval_id,
+            "state": result.state,
+            "role": ev.role,
+            "status": result.status,
+            "message": result.message,
+            "iterations": int(result.iterations),
+            "wall_time": float(result.wall_time),
+            "worker": ev.worker,
+            "seed": int(ev.seed),
+            "distance": float(traj.distance) if traj is not None else np.nan,
+            "timestamp": time.time(),
+            "w": ev.w,
+            "F": F,
+            "F_norm": Fn,
+            "deviations": dev,
+        }
+        for name, value in row.items():
+            ds = g[name]
+            ds.resize(n + 1, axis=0)
+            ds[n] = value
+        # commit: the attributes are the last thing written before the flush
+        if index_rows:
+            idx.attrs["n_committed"] = m + len(index_rows)
+        g.attrs["n_committed"] = n + 1
+        self._write_pareto()
+        self.h5.flush()
+
+    def _write_pareto(self) -> None:
+        cols = self.read_columns(["eval_id", "state", "role", "F", "deviations"])
+        ok = np.flatnonzero((cols["state"] == "COMPLETE") & (cols["role"] == "search"))
+        front_obj = cols["eval_id"][ok[non_dominated(cols["F"][ok])]] if ok.size else []
+        dev = cols["deviations"][ok]
+        if dev.shape[1] and ok.size:
+            front_dev = cols["eval_id"][ok[non_dominated(dev)]]
+        else:
+            front_dev = np.zeros(0, dtype=int)
+        for name, ids in (("objective", front_obj), ("deviation", front_dev)):
+            ds = self.h5["pareto"][name]
+            ds.resize(len(ids), axis=0)
+            if len(ids):
+                ds[:] = np.asarray(ids, dtype=int)
+
+    # ------------------------------------------------------------------ read
+    def read_columns(self, names: Sequence[str] | None = None) -> dict[str, np.ndarray]:
+        g = self.h5["evaluations"]
+        n = int(g.attrs["n_committed"])
+        names = list(names) if names is not None else list(_SCALAR_COLUMNS) + list(_VECTOR_COLUMNS)
+        return {name: _decode(g[name][:n]) for name in names}
+
+    def read(self) -> StoredStudy:
+        p = self.h5["pareto"]
+        return StoredStudy(
+            attrs=self.attrs,
+            columns=self.read_columns(),
+            normalization=self.read_normalization(),
+            pareto_objective=np.asarray(p["objective"][:]),
+            pareto_deviation=np.asarray(p["deviation"][:]),
+        )
+
+    def _ragged_for(self, eval_id: int) -> Iterator[tuple[str, int, int]]:
+        idx = self.h5["ragged_index"]
+        m = int(idx.attrs["n_committed"])
+        ids = np.asarray(idx["eval_id"][:m])
+        rows = np.flatnonzero(ids == eval_id)
+        names = _decode(idx["name"][:m])
+        starts = np.asarray(idx["start"][:m])
+        stops = np.asarray(idx["stop"][:m])
+        for r in rows:
+            yield str(names[r]), int(starts[r]), int(stops[r])
+
+    def read_solution(self, eval_id: int) -> dict[str, np.ndarray]:
+        out = {}
+        for path, a, b in self._ragged_for(eval_id):
+            if path.startswith("solution/"):
+                out[path.split("/", 1)[1]] = np.asarray(self.h5["ragged"][path][0, a:b])
+        return out
+
+    def read_trajectory(self, eval_id: int) -> Trajectory | None:
+        """The stored trajectory of an evaluation, or ``None`` when none was stored."""
+        pieces = {p: (a, b) for p, a, b in self._ragged_for(eval_id)}
+        if "trajectory/time" not in pieces:
+            return None
+        ragged = self.h5["ragged"]
+
+        def get(path: str) -> np.ndarray:
+            a, b = pieces[path]
+            return np.asarray(ragged[path][:, a:b])
+
+        signals, cycle, labels, units = {}, {}, {}, {}
+        for path in pieces:
+            group, name = path.split("/", 1)
+            ds = ragged[path]
+            if "labels" in ds.attrs:
+                labels[name] = tuple(json.loads(ds.attrs["labels"]))
+            if "unit" in ds.attrs:
+                units[name] = str(ds.attrs["unit"])
+            if group == "trajectory" and name != "time":
+                signals[name] = get(path)
+            elif group == "cycle" and name != "percent":
+                cycle[name] = get(path)
+        cols = self.read_columns(["eval_id", "distance"])
+        row = np.flatnonzero(cols["eval_id"] == eval_id)
+        distance = float(cols["distance"][row[0]]) if row.size else float("nan")
+        percent = get("cycle/percent")[0] if "cycle/percent" in pieces else None
+        units.pop("time", None)
+        units.pop("percent", None)
+        return Trajectory(time=get("trajectory/time")[0], signals=signals, distance=distance,
+                          labels=labels, units=units, percent=percent, cycle=cycle)
+
+    def read_result(self, row: int, columns: dict[str, np.ndarray] | None = None) -> SolveResult:
+        """A slim :class:`SolveResult` of a stored row (solution, no trajectory)."""
+        cols = columns if columns is not None else self.read_columns()
+        state = str(cols["state"][row])
+        result = SolveResult(
+            state="COMPLETE" if state == "COMPLETE" else "FAIL",
+            F=np.asarray(cols["F"][row], dtype=float) if state == "COMPLETE" else np.array([]),
+            status=str(cols["status"][row]),
+            message=str(cols["message"][row]),
+            iterations=int(cols["iterations"][row]),
+            wall_time=float(cols["wall_time"][row]),
+            F_norm=np.asarray(cols["F_norm"][row], dtype=float) if state == "COMPLETE" else None,
+        )
+        result.solution = self.read_solution(int(cols["eval_id"][row]))
+        return result
+
+
+def check_header(path: Path, h5: Any) -> None:
+    """Raise a :class:`StoreError` saying what to do when ``h5`` is not a readable study."""
+    fmt = h5.attrs.get("format")
+    fmt = fmt.decode() if isinstance(fmt, bytes) else fmt
+    if fmt != FORMAT:
+        raise StoreError(
+            f"{path} is an HDF5 file but not a paretogait study (no format = {FORMAT!r} attribute)"
+        )
+    version = int(h5.attrs.get("schema_version", -1))
+    if version != SCHEMA_VERSION:
+        if version > SCHEMA_VERSION:
+            what = "upgrade paretogait (pip install -U paretogait) to read it"
+        else:
+            what = (
+                "recover its study file with `paretogait study export "
+                f"{path} --toml study.toml` and run it again with this version"
+            )
+        raise SchemaVersionError(
+            f"{path} uses storage schema {version}; this paretogait reads schema "
+            f"{SCHEMA_VERSION}: {what}"
+        )
+    for group in ("evaluations", "ragged_index", "ragged", "pareto"):
+        if group not in h5:
+            raise StoreError(f"{path} is not a complete paretogait study: group /{group} is missing")
+
+
+def open_study(path: str | Path) -> StoredStudy:
+    """Read every committed evaluation of a study file."""
+    with StudyStore.open(path, "r") as store:
+        return store.read()
+
+
+def read_study_text(path: str | Path) -> str:
+    """The study-file text stored in a study (works across schema versions)."""
+    h5py = _h5py()
+    path = Path(path)
+    if not path.exists():
+        raise StoreError(f"study file not found: {path}")
+    try:
+        with h5py.File(path, "r") as h5:
+            fmt = h5.attrs.get("format")
+            fmt = fmt.decode() if isinstance(fmt, bytes) else fmt
+            if fmt != FORMAT or "study_text" not in h5.attrs:
+                raise StoreError(f"{path} is an HDF5 file but not a paretogait study")
+            text = h5.attrs["study_text"]
+    except OSError as exc:
+        raise StoreError(f"{path} is not a paretogait study: not a readable HDF5 file ({exc})") from None
+    return text.decode() if isinstance(text, bytes) else str(text)

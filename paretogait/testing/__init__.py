@@ -1,0 +1,12 @@
+"""Test helpers shipped with paretogait: an analytic toy lower level and the
+conformance suites that every registered plugin of a family runs (also usable
+by third-party plugin packages in their own test suites)."""
+
+from paretogait.testing.toy import (
+    ToyAnalyticSolver,
+    ToyDistance,
+    ToyPointModel,
+    chebyshev_two_anchor,
+)
+
+__all__ = ["ToyAnalyticSolver", "ToyDistance", "ToyPointModel", "chebyshev_two_anchor"]

@@ -1,0 +1,36 @@
+"""The ``fixed`` search: evaluate the weight vectors listed in the study file, once."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from paretogait.errors import InputError
+from paretogait.interfaces import Search, check_weights
+
+
+class FixedWeights(Search):
+    """Asks for all listed weight vectors in one batch, then stops.
+
+    Example study section::
+
+        [search]
+        name = "fixed"
+        weights = [[0.25, 0.25, 0.25, 0.25], [0.7, 0.1, 0.1, 0.1]]
+    """
+
+    def __init__(self, *, weights: list[list[float]]) -> None:
+        self.weights = weights
+
+    def _start(self, n_obj: int, seed: int) -> None:
+        if len(self.weights) == 0:
+            raise InputError("search.weights must list at least one weight vector")
+        self.W_ = np.array(
+            [check_weights(w, n_obj, what=f"search.weights[{i}]") for i, w in enumerate(self.weights)]
+        )
+        self.asked_ = False
+
+    def _ask(self) -> np.ndarray:
+        if self.asked_:
+            return np.zeros((0, self.n_obj_))
+        self.asked_ = True
+        return self.W_
