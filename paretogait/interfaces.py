@@ -76,6 +76,14 @@ class Plugin(ABC):
         sig = inspect.signature(cls.__init__)
         return [p.name for p in sig.parameters.values() if p.name != "self"]
 
+    @classmethod
+    def example_params(cls) -> dict[str, Any]:
+        """Settings that make a valid instance, for the conformance suites.
+
+        Plugins whose constructor has required settings override this.
+        """
+        return {}
+
     def get_params(self) -> dict[str, Any]:
         """Constructor settings of this instance (by attribute of the same name)."""
         return {name: getattr(self, name) for name in self.param_names()}

@@ -331,7 +331,7 @@ class Reference:
         return f"reference {self.source}" if self.source is not None else "reference"
 
     def get(self, quantity: str) -> ReferenceCurve:
-        """The curve of ``quantity``; :class:`ReferenceError_` naming the available ones otherwise."""
+        """The curve of ``quantity``; else :class:`ReferenceError_` naming the available ones."""
         try:
             return self.quantities[quantity]
         except KeyError:
@@ -382,6 +382,7 @@ def load_reference(
     body_mass: float | None = None,
     in_degrees: bool | None = None,
     half_cycle: bool = False,
+    extra_units: Mapping[str, str] | None = None,
 ) -> Reference:
     """Load reference data from a tidy CSV or an OpenSim ``.sto``/``.mot`` file.
 
@@ -407,6 +408,9 @@ def load_reference(
         OpenSim files only: the file holds half a symmetric cycle (as
         Moco's predictive examples do); it maps onto 0-50 % and the
         other half is built from the opposite leg.
+    extra_units:
+        Quantities beyond the known table, with their units (the study
+        runner passes the quantities its model maps, e.g. a test model's).
 
     Raises
     ------
@@ -435,6 +439,8 @@ def load_reference(
             raise ReferenceError_(
                 f"reference {path}: quantities must be a list of names; got {quantities!r}"
             )
+        if not quantities:
+            raise ReferenceError_(f"reference {path}: quantities must name at least one quantity")
         if len(set(quantities)) != len(quantities):
             raise ReferenceError_(f"reference {path}: quantities lists a name twice: {quantities}")
     ext = path.suffix.lower()
@@ -444,10 +450,12 @@ def load_reference(
                 f"reference {path}: half_cycle, body_mass and in_degrees apply to OpenSim "
                 f"files only"
             )
-        curves = _load_tidy_csv(path, quantities)
+        curves, available = _load_tidy_csv(path, quantities, extra_units or {})
         inferred = None
     elif ext in (".sto", ".mot"):
-        curves, inferred = _load_opensim(path, quantities, body_mass, in_degrees, half_cycle)
+        curves, available, inferred = _load_opensim(
+            path, quantities, body_mass, in_degrees, half_cycle
+        )
     else:
         raise ReferenceError_(
             f"reference {path}: unsupported file type {ext or '(none)'!r}; use .csv (tidy), "
@@ -458,7 +466,7 @@ def load_reference(
         if missing:
             raise ReferenceError_(
                 f"reference {path}: quantities not in the file: {', '.join(missing)}; it has: "
-                f"{', '.join(curves)}"
+                f"{', '.join(available)}"
             )
         curves = {q: curves[q] for q in quantities}
     if speed is None:
@@ -467,7 +475,9 @@ def load_reference(
     return Reference(curves, path, None if speed is None else float(speed))
 
 
-def _load_tidy_csv(path: Path, quantities: Sequence[str] | None) -> dict[str, ReferenceCurve]:
+def _load_tidy_csv(
+    path: Path, quantities: Sequence[str] | None, extra_units: Mapping[str, str]
+) -> tuple[dict[str, ReferenceCurve], list[str]]:
     with path.open(newline="", encoding="utf-8-sig") as fh:
         reader = csv.reader(fh)
         header = next(reader, None)
@@ -491,6 +501,7 @@ def _load_tidy_csv(path: Path, quantities: Sequence[str] | None) -> dict[str, Re
         col = {c: header.index(c) for c in TIDY_COLUMNS}
         rows: dict[str, list[tuple[int, float, float, float]]] = {}
         units: dict[str, str] = {}
+        available: dict[str, None] = {}
         for row in reader:
             line = reader.line_num
             if not any(cell.strip() for cell in row):
@@ -500,13 +511,15 @@ def _load_tidy_csv(path: Path, quantities: Sequence[str] | None) -> dict[str, Re
                     f"reference {path}: line {line} has {len(row)} fields, expected {len(header)}"
                 )
             q = row[col["quantity"]].strip()
+            available[q] = None
             if quantities is not None and q not in quantities:
                 continue
             unit = _canonical_unit(row[col["unit"]])
             if q not in units:
-                want = known_unit(q)
+                want = known_unit(q) or extra_units.get(q)
                 if want is None:
-                    raise ReferenceError_(_unknown_quantity_message(q, f"reference {path}, line {line}"))
+                    where = f"reference {path}, line {line}"
+                    raise ReferenceError_(_unknown_quantity_message(q, where))
                 if unit != want:
                     raise ReferenceError_(
                         f"reference {path}, line {line}: quantity {q!r} has unit {unit!r}, "
@@ -533,10 +546,9 @@ def _load_tidy_csv(path: Path, quantities: Sequence[str] | None) -> dict[str, Re
                     )
                 values.append(v)
             rows[q].append((line, *values))
-    if not rows:
-        what = "no data rows" if quantities is None else "no rows of the selected quantities"
-        raise ReferenceError_(f"reference {path}: empty file ({what})")
-    return {q: _tidy_curve(path, q, units[q], r) for q, r in rows.items()}
+    if not available:
+        raise ReferenceError_(f"reference {path}: empty file (no data rows)")
+    return {q: _tidy_curve(path, q, units[q], r) for q, r in rows.items()}, list(available)
 
 
 def _tidy_curve(path: Path, q: str, unit: str,
@@ -604,14 +616,16 @@ def _load_opensim(
     body_mass: float | None,
     in_degrees: bool | None,
     half_cycle: bool,
-) -> tuple[dict[str, ReferenceCurve], float | None]:
+) -> tuple[dict[str, ReferenceCurve], list[str], float | None]:
     text = path.read_text(encoding="utf-8", errors="replace").splitlines()
     if not any(line.strip() for line in text):
         raise ReferenceError_(f"reference {path}: empty file")
     try:
         end = next(i for i, line in enumerate(text) if line.strip().lower() == "endheader")
     except StopIteration:
-        raise ReferenceError_(f"reference {path}: no 'endheader' line (not an OpenSim file?)") from None
+        raise ReferenceError_(
+            f"reference {path}: no 'endheader' line (not an OpenSim file?)"
+        ) from None
     header: dict[str, str] = {}
     for line in text[:end]:
         if "=" in line:
@@ -620,7 +634,9 @@ def _load_opensim(
     file_deg = header.get("indegrees")
     if file_deg is not None:
         if file_deg.lower() not in ("yes", "no"):
-            raise ReferenceError_(f"reference {path}: inDegrees must be yes or no; got {file_deg!r}")
+            raise ReferenceError_(
+                f"reference {path}: inDegrees must be yes or no; got {file_deg!r}"
+            )
         deg = file_deg.lower() == "yes"
         if in_degrees is not None and in_degrees != deg:
             raise ReferenceError_(
@@ -673,10 +689,16 @@ def _load_opensim(
 
     series: dict[str, np.ndarray] = {}
     column_of: dict[str, str] = {}
+    available: list[str] = []
+    speed = None
     for j, col in enumerate(names):
         if col == "time":
             continue
         q, kind = _opensim_name(col)
+        if q is not None and kind != "other":
+            available.append(q)
+        if q == "pelvis_tx" and speed is None:
+            speed = float((table[-1, j] - table[0, j]) / (t[-1] - t[0]))
         if q is None or (quantities is not None and q not in quantities):
             continue
         if kind == "other":
@@ -693,24 +715,22 @@ def _load_opensim(
                     f"to express it in body weights"
                 )
             if not (math.isfinite(body_mass) and body_mass > 0):
-                raise ReferenceError_(f"reference {path}: body_mass must be > 0 kg; got {body_mass}")
+                raise ReferenceError_(
+                    f"reference {path}: body_mass must be > 0 kg; got {body_mass}"
+                )
             values /= body_mass * GRAVITY
         elif known_unit(q) == "deg" and not deg:
             values = np.degrees(values)
         series[q] = values
         column_of[q] = col
-    if not series:
+    if not series and quantities is None:
         raise ReferenceError_(f"reference {path}: no reference quantities among its columns")
 
-    span = t[-1] - t[0]
-    speed = None
-    if "pelvis_tx" in series:
-        speed = float((series["pelvis_tx"][-1] - series["pelvis_tx"][0]) / span)
     if not half_cycle:
-        percent = 100.0 * (t - t[0]) / span
+        percent = 100.0 * (t - t[0]) / (t[-1] - t[0])
         curves = {q: ReferenceCurve(q, known_unit(q) or "", percent, v) for q, v in series.items()}
-        return curves, speed
-    return _complete_half_cycle(path, t, series), speed
+        return curves, available, speed
+    return _complete_half_cycle(path, t, series), available, speed
 
 
 # Unsided quantities that repeat every half cycle of a symmetric gait.
@@ -782,8 +802,9 @@ def model_curves(reference: Reference, model: Model) -> dict[str, ModelCurve]:
     unknown = [q for q in reference if q not in maps]
     if unknown:
         raise ReferenceError_(
-            f"model {name!r} maps no signal to reference quantit{'y' if len(unknown) == 1 else 'ies'} "
-            f"{', '.join(unknown)}; it maps: {', '.join(sorted(maps)) or '(none)'}"
+            f"model {name!r} maps no signal to reference "
+            f"quantit{'y' if len(unknown) == 1 else 'ies'} {', '.join(unknown)}; "
+            f"it maps: {', '.join(sorted(maps)) or '(none)'}"
         )
     signals = model.signals()
     out: dict[str, ModelCurve] = {}

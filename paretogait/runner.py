@@ -141,7 +141,8 @@ def build_study(spec: StudySpec) -> BuiltStudy:
             raise ReferenceError_(f"reference file not found: {ref_path}")
         from paretogait.reference import load_reference
 
-        reference = load_reference(ref_path)
+        extra = {q: m.unit for q, m in model.reference_maps().items()}
+        reference = load_reference(ref_path, extra_units=extra)
         for i, m in enumerate(spec.reference.metrics):
             metrics.append(make("metrics", m, f"reference.metrics[{i}]"))
             labels.append(m.label or m.name)

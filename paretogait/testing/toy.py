@@ -76,6 +76,10 @@ class ToyDistance(Objective):
     def __init__(self, *, anchor: list[float]) -> None:
         self.anchor = anchor
 
+    @classmethod
+    def example_params(cls) -> dict[str, Any]:
+        return {"anchor": [0.0, 0.0]}
+
     def _integrand(self, s: Mapping[str, Any]) -> Any:
         import casadi as ca
 

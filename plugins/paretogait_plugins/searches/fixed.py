@@ -21,6 +21,10 @@ class FixedWeights(Search):
     def __init__(self, *, weights: list[list[float]]) -> None:
         self.weights = weights
 
+    @classmethod
+    def example_params(cls) -> dict[str, list[list[float]]]:
+        return {"weights": [[0.5, 0.3, 0.2], [0.2, 0.3, 0.5]]}
+
     def _start(self, n_obj: int, seed: int) -> None:
         if len(self.weights) == 0:
             raise InputError("search.weights must list at least one weight vector")

@@ -1,0 +1,138 @@
+"""``paretogait study ...``: run, show and export studies."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import typer
+
+from paretogait.cli.app import user_errors
+
+app = typer.Typer(help="Run, inspect and export studies.", no_args_is_help=True)
+
+
+@app.command("run")
+def run(
+    study_file: Path = typer.Argument(..., help="Study file (TOML), e.g. studies/quickstart.toml."),
+    out: Path = typer.Option(None, "--out", "-o",
+                             help="HDF5 study file to write (default: [storage] path or NAME.h5)."),
+    resume: bool = typer.Option(False, "--resume",
+                                help="Continue an existing study file (created when missing)."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress output."),
+) -> None:
+    """Run a study: every evaluation is stored in the HDF5 file as soon as it is done."""
+    from paretogait.runner import Study
+
+    with user_errors():
+        study = Study.from_file(study_file, out=out, resume=resume)
+        summary = study.run(progress=False if quiet else None)
+    typer.echo(
+        f"{summary.path}: {summary.n_evaluations} evaluations ({summary.n_new} new, "
+        f"{summary.n_failed} failed), Pareto front of {len(summary.pareto_objective)}, "
+        f"{summary.wall_time:.1f} s"
+    )
+    if summary.best_eval_id is not None:
+        typer.echo(f"best: evaluation {summary.best_eval_id}, deviation {summary.best_fitness:.4g}")
+
+
+def _fmt(v: np.ndarray) -> str:
+    return "[" + ", ".join("nan" if not np.isfinite(x) else f"{x:.4g}" for x in v) + "]"
+
+
+@app.command("show")
+def show(
+    study: Path = typer.Argument(..., help="HDF5 study file."),
+    limit: int = typer.Option(50, "--limit", "-n", help="Show at most this many evaluations."),
+) -> None:
+    """Table of evaluations, the best evaluation and the Pareto front."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from paretogait.storage import open_study
+
+    with user_errors():
+        st = open_study(study)
+    cols = st.columns
+    console = Console(width=200)
+    a = st.attrs
+    console.print(f"[bold]{a['study_name']}[/bold]  {study}  schema {a['schema_version']}, "
+                  f"paretogait {a['paretogait_version']}, {st.n} rows")
+    console.print(f"objectives: {', '.join(st.objective_names)}")
+    if st.normalization is not None:
+        console.print(f"normalisation: utopia {_fmt(st.normalization.utopia)} "
+                      f"nadir {_fmt(st.normalization.nadir)}")
+    table = Table(title="evaluations")
+    for c in ("id", "role", "state", "w", "F", "deviations", "iter", "wall [s]", "status"):
+        table.add_column(c)
+    for i in range(min(st.n, limit)):
+        table.add_row(str(cols["eval_id"][i]), str(cols["role"][i]), str(cols["state"][i]),
+                      _fmt(cols["w"][i]), _fmt(cols["F"][i]), _fmt(cols["deviations"][i]),
+                      str(cols["iterations"][i]), f"{cols['wall_time'][i]:.3f}",
+                      str(cols["status"][i] or cols["message"][i])[:40])
+    console.print(table)
+    if st.n > limit:
+        console.print(f"... {st.n - limit} more rows (--limit)")
+    search = st.rows("search")
+    dev = cols["deviations"][search]
+    if dev.shape[1] and search.size:
+        total = dev.sum(axis=1)
+        if np.isfinite(total).any():
+            i = search[int(np.nanargmin(np.where(np.isfinite(total), total, np.nan)))]
+            console.print(f"best: evaluation {cols['eval_id'][i]} w={_fmt(cols['w'][i])} "
+                          f"deviation {np.nansum(cols['deviations'][i]):.4g} "
+                          f"({', '.join(st.metric_labels)} = {_fmt(cols['deviations'][i])})")
+    console.print(f"Pareto front (objectives): {len(st.pareto_objective)} evaluations: "
+                  f"{', '.join(str(x) for x in st.pareto_objective[:40])}"
+                  + (" ..." if len(st.pareto_objective) > 40 else ""))
+    if len(st.pareto_deviation):
+        console.print(f"Pareto front (deviations): {', '.join(str(x) for x in st.pareto_deviation)}")
+
+
+@app.command("export")
+def export(
+    study: Path = typer.Argument(..., help="HDF5 study file."),
+    csv_dir: Path = typer.Option(None, "--csv", help="Write evaluations.csv and pareto.csv here."),
+    toml: Path = typer.Option(None, "--toml", help="Write the stored study file text here."),
+) -> None:
+    """Export a study's evaluation table and Pareto front as CSV, or its study file."""
+    from paretogait.errors import InputError
+    from paretogait.storage import open_study, read_study_text
+
+    with user_errors():
+        if csv_dir is None and toml is None:
+            raise InputError("nothing to export: give --csv DIR and/or --toml FILE")
+        if toml is not None:
+            text = read_study_text(study)
+            if toml.exists():
+                raise InputError(f"{toml} already exists; not overwriting it")
+            toml.write_text(text, encoding="utf-8")
+            typer.echo(f"wrote {toml}")
+        if csv_dir is None:
+            return
+        st = open_study(study)
+        csv_dir.mkdir(parents=True, exist_ok=True)
+    cols = st.columns
+    header = ["eval_id", "role", "state"]
+    header += [f"w_{n}" for n in st.objective_names] + [f"F_{n}" for n in st.objective_names]
+    header += [f"Fnorm_{n}" for n in st.objective_names] + [f"dev_{m}" for m in st.metric_labels]
+    header += ["status", "message", "iterations", "wall_time", "worker", "seed", "distance"]
+    path = csv_dir / "evaluations.csv"
+    with path.open("w", newline="", encoding="utf-8") as fh:
+        wr = csv.writer(fh)
+        wr.writerow(header)
+        for i in range(st.n):
+            wr.writerow(
+                [cols["eval_id"][i], cols["role"][i], cols["state"][i], *cols["w"][i],
+                 *cols["F"][i], *cols["F_norm"][i], *cols["deviations"][i], cols["status"][i],
+                 cols["message"][i], cols["iterations"][i], cols["wall_time"][i],
+                 cols["worker"][i], cols["seed"][i], cols["distance"][i]]
+            )
+    with (csv_dir / "pareto.csv").open("w", newline="", encoding="utf-8") as fh:
+        wr = csv.writer(fh)
+        wr.writerow(["front", "eval_id"])
+        for front, ids in (("objective", st.pareto_objective), ("deviation", st.pareto_deviation)):
+            for e in ids:
+                wr.writerow([front, int(e)])
+    typer.echo(f"wrote {path} and {csv_dir / 'pareto.csv'} ({st.n} evaluations)")

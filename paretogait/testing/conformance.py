@@ -1,0 +1,297 @@
+"""Conformance suites: the checks every plugin of a family must pass.
+
+They run over every registered plugin of paretogait (``tests/test_conformance.py``)
+and a third-party package gets them for free::
+
+    import pytest
+    from paretogait.testing.conformance import ObjectiveContract
+
+    class TestMyObjective(ObjectiveContract):
+        @pytest.fixture
+        def plugin_cls(self):
+            from my_package import MyObjective
+            return MyObjective
+
+Each suite is a pytest test class that needs one fixture, ``plugin_cls``;
+instances are built with ``plugin_cls.example_params()``.
+"""
+
+from __future__ import annotations
+
+import inspect
+import pickle
+from typing import Any
+
+import numpy as np
+import pytest
+
+from paretogait import registry
+from paretogait.errors import InputError
+from paretogait.interfaces import (
+    FAMILIES,
+    Metric,
+    Model,
+    Normalization,
+    Objective,
+    Plugin,
+    Problem,
+    Scalarization,
+    Search,
+    SignalInfo,
+    Solver,
+)
+from paretogait.records import Trajectory
+
+__all__ = [
+    "PluginContract",
+    "ModelContract",
+    "ObjectiveContract",
+    "ScalarizationContract",
+    "SolverContract",
+    "SearchContract",
+    "MetricContract",
+]
+
+
+class PluginContract:
+    """Checks common to every family."""
+
+    family: str = ""
+
+    @pytest.fixture
+    def plugin(self, plugin_cls: type[Plugin]) -> Plugin:
+        return plugin_cls(**plugin_cls.example_params())
+
+    def test_passes_registry_checks(self, plugin_cls: type[Plugin]) -> None:
+        registry.check_plugin_class(self.family, plugin_cls.__name__, plugin_cls)
+        assert FAMILIES[self.family]
+
+    def test_constructor_is_keyword_only(self, plugin_cls: type[Plugin]) -> None:
+        sig = inspect.signature(plugin_cls.__init__)
+        for p in list(sig.parameters.values())[1:]:
+            assert p.kind is p.KEYWORD_ONLY, (
+                f"{plugin_cls.__name__}.__init__ parameter {p.name!r} must be keyword-only"
+            )
+
+    def test_settings_are_stored_under_their_names(self, plugin: Plugin) -> None:
+        params = plugin.get_params()
+        assert set(params) == set(plugin.param_names())
+        clone = type(plugin)(**params)
+        assert clone.get_params() == params
+
+    def test_constructor_builds_nothing(self, plugin: Plugin) -> None:
+        built = [k for k in vars(plugin) if k.endswith("_")]
+        assert not built, f"constructor built state {built}; build lazily instead"
+
+    def test_pickles(self, plugin: Plugin) -> None:
+        clone = pickle.loads(pickle.dumps(plugin))
+        assert type(clone) is type(plugin)
+        assert repr(clone.get_params()) == repr(plugin.get_params())
+
+
+class ModelContract(PluginContract):
+    family = "models"
+
+    def test_signals_are_consistent(self, plugin: Model) -> None:
+        sig = plugin.signals()
+        assert sig, "a model provides at least one signal"
+        for name, info in sig.items():
+            assert isinstance(info, SignalInfo)
+            assert info.name == name
+            assert info.size >= 1
+            assert len(set(info.labels)) == info.size, f"signal {name!r} has repeated labels"
+
+    def test_capabilities_declared(self, plugin: Model) -> None:
+        assert isinstance(type(plugin).capabilities, frozenset)
+        assert all(isinstance(c, str) for c in type(plugin).capabilities)
+
+    def test_reference_maps_point_at_signals(self, plugin: Model) -> None:
+        sig = plugin.signals()
+        for quantity, ref in plugin.reference_maps().items():
+            assert ref.quantity == quantity
+            assert ref.signal in sig or ref.signal not in sig and ref.signal, quantity
+            if ref.signal in sig:
+                assert ref.channel in sig[ref.signal].labels, (quantity, ref.channel)
+            assert np.isfinite(ref.scale) and ref.scale != 0
+
+
+def _random_signals(names: tuple[str, ...], n_nodes: int, size: int = 3,
+                    seed: int = 0) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    return {n: rng.uniform(0.05, 0.95, size=(size, n_nodes)) for n in names}
+
+
+class ObjectiveContract(PluginContract):
+    family = "objectives"
+
+    def test_declares_kind_and_signals(self, plugin: Objective) -> None:
+        assert type(plugin).kind in ("integral", "terminal")
+        names = plugin.required_signals()
+        assert isinstance(names, tuple) and names
+        assert all(isinstance(n, str) for n in names)
+
+    def _sizes(self, plugin: Objective) -> int:
+        # terminal toy objectives fix their own size through their settings
+        anchor = getattr(plugin, "anchor", None)
+        return len(anchor) if anchor is not None else 3
+
+    def test_symbolic_equals_numeric(self, plugin: Objective) -> None:
+        import casadi as ca
+
+        size = self._sizes(plugin)
+        names = plugin.required_signals()
+        data = _random_signals(names, 11, size)
+        traj = Trajectory(time=np.linspace(0, 0.5, 11), signals=data, distance=0.7)
+        value = plugin.evaluate(traj)
+        assert np.isfinite(value)
+        for sym in (ca.SX, ca.MX):
+            syms = {n: sym.sym(n, size) for n in names}
+            f = ca.Function("f", [syms[n] for n in names], [plugin.integrand(syms)])
+            node = [d[:, -1] for d in data.values()]
+            numeric = float(f(*node))
+            assert np.isfinite(numeric)
+            if type(plugin).kind == "terminal":
+                assert numeric == pytest.approx(value, rel=1e-12, abs=1e-12)
+
+    def test_missing_signal_is_named(self, plugin: Objective) -> None:
+        traj = Trajectory(time=np.linspace(0, 1, 3), signals={}, distance=1.0)
+        with pytest.raises(InputError, match=plugin.required_signals()[0]):
+            plugin.evaluate(traj)
+
+
+class ScalarizationContract(PluginContract):
+    family = "scalarizations"
+
+    def _value(self, plugin: Scalarization, Jn: np.ndarray, w: np.ndarray) -> float:
+        return plugin.value(Jn, w)
+
+    def test_monotone_in_every_weighted_objective(self, plugin: Scalarization) -> None:
+        rng = np.random.default_rng(1)
+        for _ in range(20):
+            w = rng.dirichlet(np.ones(3))
+            Jn = rng.uniform(0, 1, 3)
+            base = self._value(plugin, Jn, w)
+            for j in range(3):
+                worse = Jn.copy()
+                worse[j] += 0.5
+                assert self._value(plugin, worse, w) >= base - 1e-12
+
+    def test_constraints_hold_at_the_epigraph_optimum(self, plugin: Scalarization) -> None:
+        w = np.array([0.2, 0.3, 0.5])
+        Jn = np.array([0.9, 0.1, 0.4])
+        if type(plugin).uses_epigraph:
+            t = float(np.max(w * Jn))
+            _, cons = plugin.formulate(list(Jn), w, t)
+            assert cons and max(float(c) for c in cons) <= 1e-12
+            _, cons = plugin.formulate(list(Jn), w, t - 0.01)
+            assert max(float(c) for c in cons) > 0
+        else:
+            _, cons = plugin.formulate(list(Jn), w, None)
+            assert cons == []
+
+    def test_symbolic_weights(self, plugin: Scalarization) -> None:
+        import casadi as ca
+
+        w = ca.SX.sym("w", 3)
+        J = [ca.SX.sym(f"j{i}") for i in range(3)]
+        t = ca.SX.sym("t") if type(plugin).uses_epigraph else None
+        obj, cons = plugin.formulate(J, w, t)
+        assert obj.shape == (1, 1)
+
+    def test_wrong_number_of_weights(self, plugin: Scalarization) -> None:
+        with pytest.raises(InputError):
+            plugin.formulate([1.0, 2.0], np.array([0.5, 0.25, 0.25]), 1.0)
+
+
+class SearchContract(PluginContract):
+    family = "searches"
+    n_obj = 3
+
+    def _drive(self, plugin: Search, seed: int, max_rounds: int = 200) -> list[np.ndarray]:
+        plugin.start(self.n_obj, seed)
+        asked: list[np.ndarray] = []
+        rng = np.random.default_rng(seed)
+        for _ in range(max_rounds):
+            W = plugin.ask()
+            if len(W) == 0:
+                return asked
+            assert W.shape[1] == self.n_obj
+            assert np.all(W >= 0) and np.allclose(W.sum(axis=1), 1)
+            asked.append(W)
+            n_fit = 1 if type(plugin).n_fit == 1 else 2
+            plugin.tell(W, rng.uniform(0, 1, (len(W), n_fit)))
+        pytest.fail(f"search did not finish within {max_rounds} ask/tell rounds")
+
+    def test_asks_valid_weights_and_finishes(self, plugin: Search) -> None:
+        asked = self._drive(plugin, seed=0)
+        assert asked, "a search asks for at least one weight vector"
+
+    def test_deterministic_given_seed(self, plugin_cls: type[Search]) -> None:
+        a = self._drive(plugin_cls(**plugin_cls.example_params()), seed=3)
+        b = self._drive(plugin_cls(**plugin_cls.example_params()), seed=3)
+        assert len(a) == len(b)
+        for x, y in zip(a, b):
+            np.testing.assert_array_equal(x, y)
+
+    def test_tell_once_per_ask(self, plugin: Search) -> None:
+        plugin.start(self.n_obj, 0)
+        W = plugin.ask()
+        with pytest.raises(RuntimeError):
+            plugin.ask()
+        plugin.tell(W, np.zeros((len(W), 1)))
+        with pytest.raises(RuntimeError):
+            plugin.tell(W, np.zeros((len(W), 1)))
+
+    def test_nan_fitness_rejected(self, plugin: Search) -> None:
+        plugin.start(self.n_obj, 0)
+        W = plugin.ask()
+        with pytest.raises(InputError):
+            plugin.tell(W, np.full((len(W), 1), np.nan))
+
+
+class SolverContract(PluginContract):
+    family = "solvers"
+
+    def test_declares_requirements(self, plugin_cls: type[Solver]) -> None:
+        req = plugin_cls.requires
+        assert isinstance(req, frozenset) and req, "a solver declares the capabilities it needs"
+
+    def test_rejects_incompatible_model_and_bad_weights(self, plugin: Solver) -> None:
+        class Bare(Model):
+            capabilities = frozenset({"nothing-at-all"})
+
+            def __init__(self) -> None:
+                pass
+
+            def _signals(self) -> dict[str, SignalInfo]:
+                return {"x": SignalInfo("x", "1", ("x0",))}
+
+        from paretogait.testing.toy import ToyDistance
+
+        obj = ToyDistance(anchor=[0.0])
+        from paretogait_plugins.scalarizations.chebyshev import WeightedChebyshev
+
+        problem = Problem(Bare(), [obj, obj], WeightedChebyshev(), Normalization.identity(2))
+        with pytest.raises(InputError, match="needs a model with"):
+            plugin.solve(problem, [0.5, 0.5])
+        for bad in ([0.5], [0.7, 0.7], [-0.5, 1.5], [np.nan, 1.0]):
+            with pytest.raises(InputError):
+                plugin.solve(problem, bad)
+
+
+class MetricContract(PluginContract):
+    family = "metrics"
+
+    def test_evaluate_signature(self, plugin_cls: type[Metric]) -> None:
+        params = list(inspect.signature(plugin_cls._evaluate).parameters)
+        assert params[:4] == ["self", "trajectory", "reference", "model"]
+
+
+CONTRACTS: dict[str, type[Any]] = {
+    "models": ModelContract,
+    "objectives": ObjectiveContract,
+    "scalarizations": ScalarizationContract,
+    "solvers": SolverContract,
+    "searches": SearchContract,
+    "metrics": MetricContract,
+}

@@ -1,0 +1,110 @@
+"""``rms_sd``: RMS error normalised by the experimental SD (seed 000, equation 5)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from paretogait.errors import InputError, ReferenceError_
+from paretogait.interfaces import Metric, Model
+from paretogait.records import Trajectory
+from paretogait.reference import Reference, model_curves
+
+__all__ = ["RmsSd"]
+
+
+class RmsSd(Metric):
+    """Mean over quantities of ``rms(mean_exp - sim) / rms(sd_exp)``.
+
+    This is one deviation term of seed 000, equation 5 (``dev_ja`` with the
+    joint angles as ``quantities``, ``dev_grf`` with the GRFs, ``dev_tq``
+    with the joint moments)::
+
+        dev = (1 / N) * sum_q  rms(m_q - s_q) / rms(sd_q),   rms(x) = sqrt(mean_k x_k**2)
+
+    computed as follows, for each of the ``N`` quantities ``q``:
+
+    1. the reference curve of ``q`` (mean and SD) is linearly interpolated
+       onto the trajectory's percent grid ``trajectory.percent`` (periodic:
+       0 % and 100 % are the same instant; see ``ReferenceCurve.resample``);
+    2. it is mapped into model units by the model's ``ReferenceMap``
+       (``m = scale * mean + offset``, ``sd_q = |scale| * sd``, after unit
+       conversion), which also names the model signal and channel;
+    3. ``s_q = trajectory.channel(signal, channel, cycle=True)``, the
+       simulated full cycle on the same grid;
+    4. both RMS values are plain means over the grid points (unweighted;
+       a grid holding both 0 % and 100 % counts that instant twice).
+
+    Because the SD is mapped with the same ``|scale|`` and unit factor as
+    the mean, the ratio does not depend on the units.  ``sim = mean + k*sd``
+    gives ``|k|`` for every quantity.  Errors: a quantity missing from the
+    reference or the trajectory, a reference without SD (OpenSim files), an
+    SD that is zero over the whole grid, non-finite simulated values.
+
+    Parameters
+    ----------
+    quantities:
+        Reference quantities forming this term, e.g.
+        ``["hip_flexion", "knee_angle", "ankle_angle"]``.
+    """
+
+    def __init__(self, *, quantities: list[str]) -> None:
+        self.quantities = quantities
+
+    @classmethod
+    def example_params(cls) -> dict[str, list[str]]:
+        return {"quantities": ["hip_flexion", "knee_angle", "ankle_angle"]}
+
+    def _check_quantities(self) -> list[str]:
+        q = self.quantities
+        if isinstance(q, str) or not isinstance(q, (list, tuple)) or not q \
+                or not all(isinstance(n, str) for n in q):
+            raise InputError(
+                f"The 'quantities' parameter of rms_sd must be a non-empty list of quantity "
+                f"names; got {q!r}"
+            )
+        if len(set(q)) != len(q):
+            raise InputError(f"The 'quantities' parameter of rms_sd lists a name twice: {list(q)}")
+        return list(q)
+
+    def _evaluate(self, trajectory: Trajectory, reference: Any, model: Model) -> float:
+        names = self._check_quantities()
+        if not isinstance(reference, Reference):
+            raise InputError(
+                "metric rms_sd needs a paretogait.reference.Reference; got "
+                f"{type(reference).__name__}"
+            )
+        if trajectory.percent is None:
+            raise InputError(
+                "metric rms_sd needs the trajectory's full cycle (trajectory.percent and .cycle); "
+                "it has none"
+            )
+        ref = reference.select(names)
+        no_sd = [q for q in names if not ref.get(q).has_sd]
+        if no_sd:
+            raise ReferenceError_(
+                f"metric rms_sd needs the SD of {', '.join(no_sd)}, but reference "
+                f"{reference.source} has none (OpenSim .sto/.mot files hold means only; use a "
+                f"tidy CSV with an sd column)"
+            )
+        curves = model_curves(ref.resample(trajectory.percent), model)
+        devs = []
+        for q in names:
+            signal, channel, mean, sd = curves[q]
+            try:
+                sim = trajectory.channel(signal, channel, cycle=True)
+            except KeyError as exc:
+                raise InputError(
+                    f"metric rms_sd: the trajectory lacks quantity {q!r} (model signal "
+                    f"{signal!r}, channel {channel!r}): {exc.args[0]}"
+                ) from None
+            if not np.all(np.isfinite(sim)):
+                raise InputError(f"metric rms_sd: the simulated {q!r} has non-finite values")
+            rms_sd = float(np.sqrt(np.mean(np.square(sd))))
+            if not rms_sd > 0:
+                raise ReferenceError_(
+                    f"metric rms_sd: the SD of {q!r} is zero over the whole grid; cannot normalise"
+                )
+            devs.append(float(np.sqrt(np.mean(np.square(mean - sim)))) / rms_sd)
+        return float(np.mean(devs))
