@@ -36,6 +36,14 @@ from paretogait.interfaces import FAMILIES, Plugin
 __all__ = ["PluginEntry", "entries", "get", "available", "refresh", "create", "check_plugin_class"]
 
 GROUP_PREFIX = "paretogait."
+_SINGULAR = {
+    "models": "model",
+    "objectives": "objective",
+    "scalarizations": "scalarization",
+    "solvers": "solver",
+    "searches": "search",
+    "metrics": "metric",
+}
 
 
 @dataclass
@@ -122,10 +130,10 @@ def check_plugin_class(family: str, name: str, obj: Any) -> type[Plugin]:
                 f"plugin {name!r} ({obj.__module__}.{obj.__qualname__}): __init__ takes "
                 f"{star}{p.name}; plugin constructors must list keyword-only settings"
             )
-        if p.name != "self" and p.kind is p.POSITIONAL_ONLY:
+        if p.name != "self" and p.kind is not p.KEYWORD_ONLY:
             raise PluginError(
-                f"plugin {name!r}: __init__ parameter {p.name!r} is positional-only; "
-                f"settings must be keyword arguments"
+                f"plugin {name!r} ({obj.__module__}.{obj.__qualname__}): __init__ parameter "
+                f"{p.name!r} must be keyword-only (write `def __init__(self, *, {p.name}...)`)"
             )
     return obj
 
@@ -199,9 +207,9 @@ def get(family: str, name: str) -> type[Plugin]:
     if entry is None:
         names = available(family)
         close = difflib.get_close_matches(name, list(fam_entries), n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
+        hint = f"; did you mean {close[0]!r}?" if close else ";"
         raise PluginNotFoundError(
-            f"unknown {family[:-1] if family.endswith('s') else family} plugin {name!r}{hint} "
+            f"unknown {_SINGULAR[family]} plugin {name!r}{hint} "
             f"available: {', '.join(names) or '(none)'}"
         )
     if not entry.ok:
@@ -209,11 +217,7 @@ def get(family: str, name: str) -> type[Plugin]:
     assert entry.cls is not None
     cls = entry.cls
     if cls.plugin_name != name:
-        # Record the registered name on a per-name subclass-free attribute.
-        try:
-            cls.plugin_name = name
-        except (AttributeError, TypeError):  # pragma: no cover - exotic metaclass
-            pass
+        cls.plugin_name = name
     return cls
 
 
@@ -226,7 +230,10 @@ def create(family: str, name: str, params: dict[str, Any] | None = None,
     """
     from paretogait.config import validate_plugin_params
 
-    cls = get(family, name)
+    try:
+        cls = get(family, name)
+    except PluginNotFoundError as exc:
+        raise PluginNotFoundError(f"{where or family}.name: {exc}") from None
     clean = validate_plugin_params(cls, params or {}, where=where or family)
     try:
         obj = cls(**clean)

@@ -42,7 +42,10 @@ __all__ = ["SCHEMA_VERSION", "FORMAT", "StudyStore", "StoredStudy", "open_study"
 SCHEMA_VERSION = 1
 FORMAT = "paretogait-study"
 
-_STR = None  # set lazily to h5py.string_dtype()
+#: Text columns are fixed-length UTF-8 (no variable-length strings: those live
+#: in HDF5's global heap, which a kill in the middle of a write can leave
+#: inconsistent).  Longer text is cut at a character boundary.
+_TEXT_BYTES = {"state": 16, "role": 16, "status": 64, "message": 1024, "worker": 96, "name": 128}
 
 
 def worker_id() -> str:
@@ -52,10 +55,21 @@ def worker_id() -> str:
 def _h5py():
     import h5py
 
-    global _STR
-    if _STR is None:
-        _STR = h5py.string_dtype("utf-8")
     return h5py
+
+
+def _text_dtype(name: str) -> Any:
+    import h5py
+
+    return h5py.string_dtype("utf-8", _TEXT_BYTES[name])
+
+
+def _fit(text: str, name: str) -> bytes:
+    raw = str(text).encode("utf-8")
+    limit = _TEXT_BYTES[name]
+    if len(raw) <= limit:
+        return raw
+    return raw[: limit - 3].decode("utf-8", "ignore").encode("utf-8") + b"..."
 
 
 #: Scalar columns of /evaluations: name -> dtype kind ("i", "f", "s").
@@ -106,7 +120,8 @@ class StoredStudy:
 def _decode(arr: Any) -> np.ndarray:
     a = np.asarray(arr)
     if a.dtype.kind in ("O", "S"):
-        return np.array([x.decode() if isinstance(x, bytes) else str(x) for x in a], dtype=object)
+        return np.array([x.decode("utf-8", "replace") if isinstance(x, bytes) else str(x)
+                         for x in a], dtype=object)
     return a
 
 
@@ -152,7 +167,7 @@ class StudyStore:
         ev = h5.create_group("evaluations")
         ev.attrs["n_committed"] = 0
         for name, kind in _SCALAR_COLUMNS.items():
-            dtype = {"i": "i8", "f": "f8", "s": _STR}[kind]
+            dtype = _text_dtype(name) if kind == "s" else {"i": "i8", "f": "f8"}[kind]
             ev.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(256,))
         for name, width in _VECTOR_COLUMNS.items():
             k = n_obj if width == "n_obj" else n_dev
@@ -161,7 +176,8 @@ class StudyStore:
                               chunks=(256, max(k, 1)))
         idx = h5.create_group("ragged_index")
         idx.attrs["n_committed"] = 0
-        for name, dtype in (("eval_id", "i8"), ("start", "i8"), ("stop", "i8"), ("name", _STR)):
+        for name, dtype in (("eval_id", "i8"), ("start", "i8"), ("stop", "i8"),
+                            ("name", _text_dtype("name"))):
             idx.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(1024,))
         h5.create_group("ragged")
         pareto = h5.create_group("pareto")
@@ -172,6 +188,11 @@ class StudyStore:
 
     @classmethod
     def open(cls, path: str | Path, mode: str = "r") -> StudyStore:
+        if mode not in ("r", "a"):
+            raise StoreError(
+                f"StudyStore.open mode must be 'r' or 'a'; got {mode!r} "
+                f"(use StudyStore.create for a new study)"
+            )
         h5py = _h5py()
         path = Path(path)
         if not path.exists():
@@ -247,6 +268,7 @@ class StudyStore:
             ds = self.h5["ragged"][path]
             if ds.shape[1] != end:
                 ds.resize(end, axis=1)
+        self._write_pareto()
         self.h5.flush()
 
     def _ragged_paths(self) -> list[str]:
@@ -310,7 +332,7 @@ class StudyStore:
             idx["eval_id"][m:] = [r[0] for r in index_rows]
             idx["start"][m:] = [r[1] for r in index_rows]
             idx["stop"][m:] = [r[2] for r in index_rows]
-            idx["name"][m:] = [r[3] for r in index_rows]
+            idx["name"][m:] = [_fit(r[3], "name") for r in index_rows]
 
         g = self.h5["evaluations"]
         n = int(g.attrs["n_committed"])
@@ -342,6 +364,9 @@ class StudyStore:
             "F_norm": Fn,
             "deviations": dev,
         }
+        for name in _TEXT_BYTES:
+            if name in row:
+                row[name] = _fit(row[name], name)
         for name, value in row.items():
             ds = g[name]
             ds.resize(n + 1, axis=0)

@@ -53,7 +53,10 @@ class ToyPointModel(Model):
         return tuple(f"x{k}" for k in range(self.dim))
 
     def _signals(self) -> Mapping[str, SignalInfo]:
-        return {"x": SignalInfo("x", "1", self.labels(), "the decision point")}
+        return {
+            "x": SignalInfo("x", "1", self.labels(), "the decision point"),
+            "curve": SignalInfo("curve", "1", self.labels(), "cycle signal x_k sin(2 pi p/100 + k)"),
+        }
 
     def reference_maps(self) -> dict[str, ReferenceMap]:
         return {
@@ -96,8 +99,8 @@ class ToyAnalyticSolver(Solver):
 
     ``delay`` (seconds) is added to every solve to stand for a real solver's
     time (used by the kill/resume test); ``log_path``, when set, gets one
-    line per solve with the weights (so tests can prove nothing is solved
-    twice); ``max_iter`` is IPOPT's iteration limit (0 makes solves fail).
+    line per solve, ``anchor|search w_1 ... w_n`` (so tests can prove
+    nothing is solved twice); ``max_iter`` is IPOPT's iteration limit (0 makes solves fail).
     """
 
     requires = frozenset({"analytic"})
@@ -164,7 +167,8 @@ class ToyAnalyticSolver(Solver):
         stats = built["solver"].stats()
         if self.log_path:
             with open(self.log_path, "a", encoding="utf-8") as fh:
-                fh.write(" ".join(f"{v:.12g}" for v in w) + "\n")
+                role = "anchor" if not normalize else "search"
+                fh.write(role + " " + " ".join(f"{v:.12g}" for v in w) + "\n")
         status = str(stats.get("return_status", ""))
         iters = int(stats.get("iter_count", 0))
         X = np.asarray(sol["x"]).ravel()

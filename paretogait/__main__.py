@@ -1,0 +1,5 @@
+"""``python -m paretogait`` runs the command line."""
+
+from paretogait.cli import main
+
+main()

@@ -1,0 +1,77 @@
+"""Shared fixtures: study files written into a temporary folder."""
+
+from __future__ import annotations
+
+import os
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from paretogait import paths
+
+
+@pytest.fixture
+def write_study(tmp_path: Path):
+    """Write a study file from TOML text (dedented) and return its path."""
+
+    def _write(text: str, name: str = "study.toml") -> Path:
+        p = tmp_path / name
+        p.write_text(textwrap.dedent(text), encoding="utf-8")
+        return p
+
+    return _write
+
+
+TOY_TWO = """
+[study]
+name = "toy2"
+seed = 3
+
+[model]
+name = "toy_point"
+
+[[objectives]]
+name = "toy_distance"
+anchor = [0.0, 0.0]
+
+[[objectives]]
+name = "toy_distance"
+anchor = [1.0, 0.0]
+
+[solver]
+name = "toy_analytic"
+{solver_extra}
+
+[search]
+{search}
+
+[executor]
+kind = "{executor}"
+"""
+
+
+@pytest.fixture
+def toy_two(write_study):
+    """A two-anchor toy study; ``search`` and ``executor`` are TOML snippets."""
+
+    def _make(search: str = 'name = "lattice"\ndivisions = 4', executor: str = "serial",
+              solver_extra: str = "", extra: str = "") -> Path:
+        text = TOY_TWO.format(search=search, executor=executor, solver_extra=solver_extra)
+        return _write_text(write_study, text + extra)
+
+    return _make
+
+
+def _write_text(write_study, text: str) -> Path:
+    return write_study(text)
+
+
+def shared_data_or_skip() -> Path:
+    """The shared reference data folder; skips without it, except on CI."""
+    d = paths.shared_data_dir()
+    if not d.is_dir():
+        if os.environ.get("CI"):
+            pytest.fail(f"shared data folder {d} is missing on CI")
+        pytest.skip(f"shared data folder {d} is not present")
+    return d

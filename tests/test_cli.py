@@ -1,0 +1,173 @@
+"""The command line, through Typer's CliRunner: output, exit codes, one-line errors."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import h5py
+import pytest
+from typer.testing import CliRunner
+
+from paretogait.cli import app
+
+runner = CliRunner()
+
+
+def invoke(*args: str):
+    return runner.invoke(app, [str(a) for a in args])
+
+
+def assert_user_error(result, *fragments: str) -> None:
+    assert result.exit_code == 2, result.output
+    err = result.stderr
+    assert err.startswith("error: "), err
+    assert err.strip().count("\n") == 0, f"not one line: {err!r}"
+    assert "Traceback" not in result.output
+    for frag in fragments:
+        assert frag in err, (frag, err)
+
+
+@pytest.mark.parametrize("cmd", [[], ["plugins"], ["study"], ["plugins", "list"],
+                                 ["study", "run"], ["study", "show"], ["study", "export"]])
+def test_help_on_every_command(cmd: list[str]) -> None:
+    result = invoke(*cmd, "--help")
+    assert result.exit_code == 0
+    assert "Usage" in result.output
+
+
+def test_plugins_list_shows_every_family_with_builtins() -> None:
+    result = invoke("plugins", "list")
+    assert result.exit_code == 0
+    out = result.output
+    for family, name in [("models", "toy_point"), ("objectives", "soft_max_activation"),
+                         ("scalarizations", "chebyshev"), ("solvers", "toy_analytic"),
+                         ("searches", "lattice"), ("searches", "fixed"), ("metrics", "rms_sd")]:
+        assert family in out and name in out
+
+
+def test_plugins_list_unknown_family() -> None:
+    assert_user_error(invoke("plugins", "list", "--family", "nope"), "unknown plugin family")
+
+
+def test_run_show_export(toy_two, tmp_path: Path) -> None:
+    out = tmp_path / "s.h5"
+    result = invoke("study", "run", toy_two(), "--out", out, "--quiet")
+    assert result.exit_code == 0, result.output
+    assert "5 evaluations (7 new, 0 failed)" in result.output
+    result = invoke("study", "show", out)
+    assert result.exit_code == 0
+    assert "toy2" in result.output and "Pareto front (objectives): 5" in result.output
+    result = invoke("study", "export", out, "--csv", tmp_path / "csv", "--toml", tmp_path / "x.toml")
+    assert result.exit_code == 0, result.output
+    rows = list(csv.DictReader((tmp_path / "csv" / "evaluations.csv").open()))
+    assert len(rows) == 7 and {r["role"] for r in rows} == {"anchor", "search"}
+    assert float(rows[0]["w_toy_distance"]) + float(rows[0]["w_toy_distance#2"]) == 1.0
+    pareto = list(csv.DictReader((tmp_path / "csv" / "pareto.csv").open()))
+    assert len(pareto) == 5
+    assert (tmp_path / "x.toml").read_text() == toy_two().read_text()
+
+
+def test_run_twice_without_resume_refuses(toy_two, tmp_path: Path) -> None:
+    out = tmp_path / "s.h5"
+    assert invoke("study", "run", toy_two(), "--out", out, "-q").exit_code == 0
+    assert_user_error(invoke("study", "run", toy_two(), "--out", out), "already exists", "--resume")
+    result = invoke("study", "run", toy_two(), "--out", out, "--resume", "-q")
+    assert result.exit_code == 0 and "(0 new" in result.output
+
+
+# ------------------------------------------------------------------ bad input
+def test_unknown_plugin_name(toy_two, tmp_path: Path) -> None:
+    path = toy_two(search='name = "latice"')
+    assert_user_error(invoke("study", "run", path, "--out", tmp_path / "s.h5"),
+                      "unknown search plugin 'latice'", "did you mean 'lattice'", "fixed")
+
+
+def test_unknown_key(write_study, toy_two, tmp_path: Path) -> None:
+    text = toy_two().read_text().replace('[executor]\n', '[executor]\nworkerz = 2\n')
+    assert_user_error(invoke("study", "run", write_study(text), "--out", tmp_path / "s.h5"),
+                      "executor.workerz", "unknown key", "workers")
+
+
+def test_unknown_plugin_setting(toy_two, tmp_path: Path) -> None:
+    path = toy_two(search='name = "lattice"\ndivisons = 3')
+    assert_user_error(invoke("study", "run", path, "--out", tmp_path / "s.h5"),
+                      "search.divisons", "allowed: divisions, batch_size")
+
+
+def test_wrong_type(toy_two, tmp_path: Path) -> None:
+    path = toy_two(search='name = "lattice"\ndivisions = "four"')
+    assert_user_error(invoke("study", "run", path, "--out", tmp_path / "s.h5"),
+                      "search.divisions", "integer", "'four'")
+
+
+def test_wrong_type_in_section(write_study, toy_two, tmp_path: Path) -> None:
+    text = toy_two().read_text().replace('seed = 3', 'seed = "three"')
+    assert_user_error(invoke("study", "run", write_study(text), "--out", tmp_path / "s.h5"),
+                      "study.seed")
+
+
+def test_wrong_literal_lists_allowed_values(toy_two, tmp_path: Path) -> None:
+    path = toy_two(executor="cluster")
+    assert_user_error(invoke("study", "run", path, "--out", tmp_path / "s.h5"),
+                      "executor.kind", "'process'", "'dask'")
+
+
+@pytest.mark.parametrize("weights,msg", [
+    ("[[0.5, 0.6]]", "must sum to 1"),
+    ("[[1.2, -0.2]]", "must be >= 0"),
+    ("[[1.0]]", "must have 2 entries"),
+])
+def test_bad_weights(toy_two, tmp_path: Path, weights: str, msg: str) -> None:
+    path = toy_two(search=f'name = "fixed"\nweights = {weights}')
+    assert_user_error(invoke("study", "run", path, "--out", tmp_path / "s.h5"),
+                      "search.weights[0]", msg)
+    assert not (tmp_path / "s.h5").exists()
+
+
+def test_missing_reference_file(toy_two, tmp_path: Path) -> None:
+    path = toy_two(extra='[reference]\npath = "missing.csv"\n[[reference.metrics]]\n'
+                   'name = "rms_sd"\nquantities = ["toy_x0"]\n')
+    assert_user_error(invoke("study", "run", path, "--out", tmp_path / "s.h5"),
+                      "reference file not found", "missing.csv")
+
+
+def test_study_file_not_toml(write_study, tmp_path: Path) -> None:
+    path = write_study("[model\nname = 'x'")
+    assert_user_error(invoke("study", "run", path, "--out", tmp_path / "s.h5"), "is not valid TOML")
+
+
+def test_study_file_missing(tmp_path: Path) -> None:
+    assert_user_error(invoke("study", "run", tmp_path / "nope.toml"), "study file not found")
+
+
+def test_hdf5_file_that_is_not_a_study(tmp_path: Path) -> None:
+    p = tmp_path / "other.h5"
+    with h5py.File(p, "w") as f:
+        f["x"] = [1, 2, 3]
+    before = p.read_bytes()
+    for cmd in (["study", "show", p], ["study", "export", p, "--csv", tmp_path / "o"]):
+        assert_user_error(invoke(*cmd), "not a paretogait study")
+    assert p.read_bytes() == before
+
+
+def test_file_that_is_not_hdf5(tmp_path: Path) -> None:
+    p = tmp_path / "text.h5"
+    p.write_text("hello")
+    assert_user_error(invoke("study", "show", p), "not a paretogait study", "not a readable HDF5")
+
+
+def test_resume_onto_a_non_study_file_keeps_it(toy_two, tmp_path: Path) -> None:
+    p = tmp_path / "other.h5"
+    with h5py.File(p, "w") as f:
+        f["x"] = [1, 2, 3]
+    before = p.read_bytes()
+    assert_user_error(invoke("study", "run", toy_two(), "--out", p, "--resume"),
+                      "not a paretogait study")
+    assert p.read_bytes() == before
+
+
+def test_export_needs_a_target(toy_two, tmp_path: Path) -> None:
+    out = tmp_path / "s.h5"
+    invoke("study", "run", toy_two(), "--out", out, "-q")
+    assert_user_error(invoke("study", "export", out), "nothing to export")
