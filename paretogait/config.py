@@ -120,6 +120,8 @@ class ExecutorSection(_Strict):
     workers: int | None = Field(default=None, ge=1)
     #: Dask scheduler address (``tcp://host:8786``); required for kind = "dask".
     address: str | None = None
+    #: Seconds to wait for the Dask scheduler before giving up.
+    connect_timeout: float = Field(default=10.0, gt=0)
 
     @model_validator(mode="after")
     def _dask(self) -> ExecutorSection:

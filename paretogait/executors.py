@@ -68,7 +68,7 @@ def make_executor(section: ExecutorSection) -> Iterator[tuple[Executor, int]]:
             "executor.kind = 'dask' needs dask.distributed: pip install 'paretogait[distributed]'"
         ) from None
     try:
-        client = Client(section.address, timeout="10s")
+        client = Client(section.address, timeout=f"{section.connect_timeout}s")
     except (OSError, TimeoutError) as exc:
         raise ConfigError(
             f"executor.address: cannot reach the Dask scheduler at {section.address!r}: {exc}"
