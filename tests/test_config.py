@@ -156,7 +156,7 @@ def test_literal_field_lists_allowed_values(extra: str, expected: str) -> None:
 @pytest.mark.parametrize(
     ("extra", "path", "allowed"),
     [
-        ('[executor]\nkindd = "serial"\n', "executor.kindd", "kind, workers, address"),
+        ('[executor]\nkindd = "serial"\n', "executor.kindd", "kind, workers, address, connect_timeout"),
         ('[study]\nnmae = "x"\n', "study.nmae", "name, description, seed"),
         ('[storage]\ntrajectory = true\n', "storage.trajectory", "path, trajectories"),
         ('[normalization]\nutopian = [0.0]\n', "normalization.utopian", "kind, utopia, nadir"),

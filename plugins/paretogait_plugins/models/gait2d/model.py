@@ -1,0 +1,204 @@
+"""The ``gait2d`` model plugin: one parameter file, a CasADi view and a MuJoCo view."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, ClassVar
+
+from paretogait.errors import InputError
+from paretogait.interfaces import Model, ReferenceMap, SignalInfo
+
+from .mirror import Mirror
+from .parameters import (
+    COORDINATES,
+    Parameters,
+    load_parameters,
+    muscle_names_from,
+    read_toml,
+    torque_actuator_names_from,
+)
+
+__all__ = ["Gait2D", "default_parameter_file"]
+
+
+def default_parameter_file() -> Path:
+    from paretogait.paths import models_dir
+
+    return models_dir() / "gait2d" / "parameters.toml"
+
+
+class Gait2D(Model):
+    """Planar musculoskeletal gait model (12 DOF, 18 muscles, 3 torque actuators).
+
+    Settings (keyword-only):
+
+    * ``body_mass`` (kg) and ``height`` (m): the subject; segment masses scale
+      with ``body_mass``, lengths with ``height``, inertias with
+      ``body_mass * height**2`` and maximal isometric forces with
+      ``body_mass**(2/3)`` (see ``data/models/gait2d/README.md``).
+    * ``parameter_file``: a TOML file in the format of
+      ``data/models/gait2d/parameters.toml``; ``None`` uses that file.
+
+    Views (built lazily, cached): :meth:`casadi_view` (``casadi.Function``
+    objects for collocation) and :meth:`mujoco_view` (MJCF, ``MjModel`` and
+    a :class:`~.mjcf_view.Simulator` for forward simulation).
+
+    Example:
+
+    >>> from paretogait_plugins.models.gait2d import Gait2D
+    >>> model = Gait2D(body_mass=62.0, height=1.70)
+    >>> model.coordinate_names()[:3]
+    ['pelvis_tx', 'pelvis_ty', 'pelvis_tilt']
+    >>> len(model.muscle_names())
+    18
+    >>> view = model.casadi_view()                       # doctest: +SKIP
+    >>> view.dynamics_residual.name_in()                 # doctest: +SKIP
+    ['q', 'qdot', 'qddot', 'a', 'a_torque']
+    """
+
+    capabilities: ClassVar[frozenset[str]] = frozenset({"casadi", "mujoco"})
+
+    def __init__(
+        self,
+        *,
+        body_mass: float = 75.0,
+        height: float = 1.75,
+        parameter_file: str | None = None,
+    ) -> None:
+        self.body_mass = body_mass
+        self.height = height
+        self.parameter_file = parameter_file
+
+    # ------------------------------------------------------------ parameters
+    def parameter_path(self) -> Path:
+        return Path(self.parameter_file) if self.parameter_file else default_parameter_file()
+
+    def parameters(self) -> Parameters:
+        """The scaled parameters (cached)."""
+        if getattr(self, "params_", None) is None:
+            self.params_ = load_parameters(self.parameter_path(), body_mass=self.body_mass, height=self.height)
+        return self.params_
+
+    def _raw(self) -> dict[str, Any]:
+        if getattr(self, "raw_", None) is None:
+            self.raw_ = read_toml(self.parameter_path())
+        return self.raw_
+
+    # ------------------------------------------------------------ names
+    def coordinate_names(self) -> list[str]:
+        return list(COORDINATES)
+
+    def muscle_names(self) -> list[str]:
+        return muscle_names_from(self._raw())
+
+    def torque_actuator_names(self) -> list[str]:
+        return torque_actuator_names_from(self._raw())
+
+    def arm_actuator_names(self) -> list[str]:
+        return [n for n in self.torque_actuator_names() if n.startswith("arm_")]
+
+    @property
+    def mirror(self) -> Mirror:
+        """Left/right mirror map (:class:`~.mirror.Mirror`)."""
+        return Mirror(
+            tuple(self.coordinate_names()), tuple(self.muscle_names()), tuple(self.torque_actuator_names())
+        )
+
+    @property
+    def weight(self) -> float:
+        """Body weight in N (``body_mass * g``)."""
+        g = float(self._raw().get("reference", {}).get("gravity", 9.81))
+        return float(self.body_mass) * g
+
+    def bounds(self) -> dict[str, tuple[float, float]]:
+        """Coordinate bounds (rad or m), by coordinate name."""
+        return dict(self.parameters().ranges)
+
+    # ------------------------------------------------------------ views
+    def casadi_view(self) -> Any:
+        """The :class:`~.casadi_view.CasadiView` (``casadi.Function`` objects), cached."""
+        if getattr(self, "casadi_view_", None) is None:
+            from .casadi_view import build_casadi_view
+
+            self.casadi_view_ = build_casadi_view(self.parameters())
+        return self.casadi_view_
+
+    def mujoco_view(self, *, locked: dict[str, float] | None = None) -> Any:
+        """The :class:`~.mjcf_view.MujocoView`; ``locked`` welds coordinates at fixed angles.
+
+        The unlocked view is cached; locked variants are built on each call.
+        """
+        from .mjcf_view import MujocoView
+
+        if locked:
+            return MujocoView(self.parameters(), self.casadi_view(), locked=locked)
+        if getattr(self, "mujoco_view_", None) is None:
+            self.mujoco_view_ = MujocoView(self.parameters(), self.casadi_view())
+        return self.mujoco_view_
+
+    def mjcf(self) -> str:
+        """The MJCF XML text (builds nothing beyond the text)."""
+        from .mjcf_view import build_mjcf
+
+        return build_mjcf(self.parameters())
+
+    # ------------------------------------------------------------ signals
+    def _signals(self) -> dict[str, SignalInfo]:
+        q = tuple(self.coordinate_names())
+        qu = ["m" if c in ("pelvis_tx", "pelvis_ty") else "rad" for c in q]
+        mus = tuple(self.muscle_names())
+        act = tuple(self.torque_actuator_names())
+        arms = tuple(self.arm_actuator_names())
+        grf = ("Fx", "Fy")
+        S = SignalInfo
+        out = [
+            S("q", "rad|m", q, f"generalized coordinates ({', '.join(f'{c} [{u}]' for c, u in zip(q, qu))})"),
+            S("qdot", "rad/s|m/s", q, "generalized velocities"),
+            S("qddot", "rad/s^2|m/s^2", q, "generalized accelerations (a control in implicit collocation)"),
+            S("a", "1", mus, "muscle activations in [0, 1]"),
+            S("e", "1", mus, "muscle excitations in [0, 1]"),
+            S("adot", "1/s", mus, "time derivative of the muscle activations"),
+            S("a_torque", "1", act, "torque-actuator activations in [-1, 1] (torque = max_torque * a)"),
+            S("e_torque", "1", act, "torque-actuator excitations in [-1, 1]"),
+            S("a_arms", "1", arms, "arm torque-actuator activations (subset of a_torque)"),
+            S("e_arms", "1", arms, "arm torque-actuator excitations (subset of e_torque)"),
+            S("F_muscle", "N", mus, "musculotendon (tendon) forces"),
+            S("lMtilde", "1", mus, "fibre lengths normalised by the optimal fibre length"),
+            S("vM", "m/s", mus, "fibre velocities (positive = lengthening)"),
+            S("vMtilde", "1", mus, "fibre velocities normalised by v_max * l_opt"),
+            S("tau", "N*m|N", q, "net joint torques: muscle + passive + torque actuators (0 on the pelvis)"),
+            S("tau_muscle", "N*m", q, "muscle joint torques R^T F"),
+            S("tau_passive", "N*m", q, "passive joint torques (range-of-motion limits and damping)"),
+            S("tau_actuator", "N*m", q, "torque-actuator joint torques"),
+            S("grf_r", "N", grf, "ground reaction force on the right foot [forward, vertical]"),
+            S("grf_l", "N", grf, "ground reaction force on the left foot [forward, vertical]"),
+            S("edot", "W", mus, "metabolic energy rate per muscle (Bhargava et al. 2004, smooth)"),
+            S("com", "m", ("x", "y"), "whole-body centre of mass"),
+        ]
+        return {s.name: s for s in out}
+
+    def reference_maps(self) -> dict[str, ReferenceMap]:
+        deg = math.pi / 180.0
+        bw = self.weight
+        m = float(self.body_mass)
+        R = ReferenceMap
+        maps = [
+            R("hip_flexion", "q", "hip_flexion_r", "deg", deg),
+            R("knee_angle", "q", "knee_angle_r", "deg", deg),
+            R("ankle_angle", "q", "ankle_angle_r", "deg", deg),
+            R("pelvis_tilt", "q", "pelvis_tilt", "deg", deg),
+            R("lumbar_extension", "q", "lumbar_extension", "deg", deg),
+            R("grf_vertical", "grf_r", "Fy", "BW", bw),
+            R("grf_ap", "grf_r", "Fx", "BW", bw),
+            R("hip_moment", "tau", "hip_flexion_r", "N*m/kg", m),
+            R("knee_moment", "tau", "knee_angle_r", "N*m/kg", m),
+            R("ankle_moment", "tau", "ankle_angle_r", "N*m/kg", m),
+        ]
+        return {r.quantity: r for r in maps}
+
+    def check(self) -> None:
+        """Raise :class:`InputError` when a setting is invalid (loads the parameter file)."""
+        self.parameters()
+        if not self.muscle_names():
+            raise InputError("gait2d: the parameter file defines no muscles")

@@ -1,0 +1,504 @@
+"""Load ``parameters.toml`` and scale it to a subject (body mass, height).
+
+Everything downstream (CasADi view, MJCF view) reads the :class:`Parameters`
+built here, so the two views cannot disagree about a number.
+
+Scaling (documented in ``data/models/gait2d/README.md``):
+
+* segment masses: ``mass_fraction * body_mass`` (Winter 2009);
+* segment lengths and COM positions: ``fraction * height`` (Winter), or Moco
+  2D_gait.osim geometry times the segment scale factor ``s`` (thigh, shank,
+  pelvis, foot: ``s_thigh = 0.245 H / |knee_in_femur_moco|``, ``s_shank =
+  0.246 H / |ankle_in_tibia_moco|``; pelvis and torso geometry scale with the
+  thigh, the foot with the shank);
+* moments of inertia: ``m * (gyration_fraction * length)**2``, hence
+  proportional to ``body_mass * height**2``;
+* maximal isometric forces: ``F_moco * (body_mass / 62 kg)**(2/3)`` (62 kg is
+  the mass of 2D_gait.osim; van der Krogt et al. 2016);
+* optimal fibre and tendon slack lengths: times the ratio of the scaled to the
+  Moco musculotendon length in the neutral pose (q = 0), as OpenSim's scale
+  tool does.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from paretogait.errors import InputError
+
+__all__ = [
+    "Body",
+    "Sphere",
+    "PathPoint",
+    "Muscle",
+    "TorqueActuator",
+    "Parameters",
+    "load_parameters",
+    "read_toml",
+    "COORDINATES",
+    "SIDES",
+]
+
+SIDES = ("r", "l")
+
+#: Coordinate order of the model (q, qdot, qddot, tau all use it).
+COORDINATES: tuple[str, ...] = (
+    "pelvis_tx",
+    "pelvis_ty",
+    "pelvis_tilt",
+    "lumbar_extension",
+    "hip_flexion_r",
+    "knee_angle_r",
+    "ankle_angle_r",
+    "hip_flexion_l",
+    "knee_angle_l",
+    "ankle_angle_l",
+    "arm_flex_r",
+    "arm_flex_l",
+)
+
+
+@dataclass(frozen=True)
+class Body:
+    """A rigid segment of the planar tree.
+
+    ``joint_pos`` is the joint centre in the parent frame (m); ``com`` the
+    centre of mass in the body frame; ``inertia`` the moment of inertia about
+    the COM and the z-axis (perpendicular to the sagittal plane), kg m^2.
+    ``coordinate`` is the hinge coordinate (``None`` for the pelvis, whose
+    three coordinates are pelvis_tx, pelvis_ty, pelvis_tilt).
+    """
+
+    name: str
+    parent: str | None
+    coordinate: str | None
+    joint_pos: tuple[float, float]
+    mass: float
+    com: tuple[float, float]
+    inertia: float
+
+
+@dataclass(frozen=True)
+class Sphere:
+    name: str
+    body: str
+    pos: tuple[float, float]
+    radius: float
+    side: str
+
+
+@dataclass(frozen=True)
+class PathPoint:
+    """A muscle path point fixed in ``body``, or moving with ``coordinate``.
+
+    A moving point (the patella insertion of rectus femoris and vasti) is at
+    ``(polyval(poly_x, q), polyval(poly_y, q))`` in ``body``'s frame.
+    """
+
+    body: str
+    pos: tuple[float, float] = (0.0, 0.0)
+    coordinate: str | None = None
+    poly_x: tuple[float, ...] = ()
+    poly_y: tuple[float, ...] = ()
+
+
+@dataclass(frozen=True)
+class Muscle:
+    name: str
+    side: str
+    max_isometric_force: float
+    optimal_fiber_length: float
+    tendon_slack_length: float
+    pennation_angle: float
+    max_contraction_velocity: float
+    slow_twitch: float
+    mass: float
+    path: tuple[PathPoint, ...]
+    #: ``(path index, coordinate, lower, upper)``: a smooth conditional path
+    #: point (see the parameter file); ``None`` when the path has none.
+    conditional: tuple[int, str, float, float] | None = None
+
+    def path_without_conditional(self) -> tuple[PathPoint, ...]:
+        if self.conditional is None:
+            return self.path
+        k = self.conditional[0]
+        return self.path[:k] + self.path[k + 1 :]
+
+
+@dataclass(frozen=True)
+class TorqueActuator:
+    name: str
+    coordinate: str
+    max_torque: float
+    time_constant: float
+
+
+@dataclass
+class Parameters:
+    """The model, in SI units, scaled to ``body_mass`` and ``height``."""
+
+    body_mass: float
+    height: float
+    gravity: float
+    coordinates: tuple[str, ...]
+    bodies: tuple[Body, ...]
+    spheres: tuple[Sphere, ...]
+    muscles: tuple[Muscle, ...]
+    torque_actuators: tuple[TorqueActuator, ...]
+    ranges: dict[str, tuple[float, float]]
+    passive: dict[str, dict[str, Any]]
+    contact: dict[str, float]
+    muscle_model: dict[str, float]
+    mujoco: dict[str, Any]
+    scales: dict[str, float]
+    source: str = ""
+    raw: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    # ------------------------------------------------------------ look-ups
+    def body(self, name: str) -> Body:
+        for b in self.bodies:
+            if b.name == name:
+                return b
+        raise KeyError(name)
+
+    def coordinate_index(self, name: str) -> int:
+        return self.coordinates.index(name)
+
+    @property
+    def total_mass(self) -> float:
+        return float(sum(b.mass for b in self.bodies))
+
+    def muscle_names(self) -> list[str]:
+        return [m.name for m in self.muscles]
+
+    def torque_actuator_names(self) -> list[str]:
+        return [a.name for a in self.torque_actuators]
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"gait2d parameter file {str(path)!r} does not exist")
+    try:
+        with path.open("rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"gait2d parameter file {str(path)!r} is not valid TOML: {exc}") from None
+
+
+def _vec(v: Any, what: str) -> np.ndarray:
+    arr = np.asarray(v, dtype=float).ravel()
+    if arr.size != 2:
+        raise InputError(f"gait2d parameter {what} must be [x, y]; got {v!r}")
+    return arr
+
+
+def _t(v: np.ndarray) -> tuple[float, float]:
+    return (float(v[0]), float(v[1]))
+
+
+def muscle_names_from(raw: dict[str, Any]) -> list[str]:
+    """Muscle names (``<muscle>_<side>``, right leg first) of a parsed file."""
+    base = list(raw.get("muscles", {}))
+    return [f"{m}_{s}" for s in SIDES for m in base]
+
+
+def torque_actuator_names_from(raw: dict[str, Any]) -> list[str]:
+    names: list[str] = []
+    for name, spec in raw.get("torque_actuators", {}).items():
+        coord = spec.get("coordinate", name)
+        if coord in COORDINATES:
+            names.append(name)
+        else:
+            names.extend(f"{name}_{s}" for s in SIDES)
+    return names
+
+
+def load_parameters(path: str | Path, *, body_mass: float, height: float) -> Parameters:
+    """Read the parameter file at ``path`` and scale it to the subject."""
+    for what, value in (("body_mass", body_mass), ("height", height)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise InputError(f"The {what!r} parameter of gait2d must be > 0; got {value!r}")
+    raw = read_toml(path)
+    try:
+        return _build(raw, float(body_mass), float(height), str(path))
+    except KeyError as exc:
+        raise InputError(f"gait2d parameter file {str(path)!r} lacks the entry {exc}") from None
+
+
+def _build(raw: dict[str, Any], M: float, H: float, source: str) -> Parameters:
+    seg = raw["segments"]
+    moco = raw["moco"]
+    g = float(raw["reference"].get("gravity", 9.81))
+
+    knee_moco = _vec(moco["knee_in_femur"], "moco.knee_in_femur")
+    ankle_moco = _vec(moco["ankle_in_tibia"], "moco.ankle_in_tibia")
+    hip_moco = _vec(moco["hip_in_pelvis"], "moco.hip_in_pelvis")
+    lumbar_moco = _vec(moco["lumbar_in_pelvis"], "moco.lumbar_in_pelvis")
+    calcn_moco = _vec(moco["calcn_in_talus"], "moco.calcn_in_talus")
+
+    L_thigh = seg["thigh"]["length_fraction"] * H
+    L_shank = seg["shank"]["length_fraction"] * H
+    L_arm = seg["arm"]["length_fraction"] * H
+    s_thigh = L_thigh / float(np.linalg.norm(knee_moco))
+    s_shank = L_shank / float(np.linalg.norm(ankle_moco))
+    s_pelvis = s_thigh
+    s_foot = s_shank
+    scales = {"thigh": s_thigh, "shank": s_shank, "pelvis": s_pelvis, "foot": s_foot, "torso": s_pelvis}
+
+    # Frames: pelvis origin at the hip centre; femur origin at the hip; tibia
+    # origin at the knee; foot (talus) origin at the ankle; torso origin at
+    # the lumbar joint; arm origin at the shoulder.  x forward, y up.
+    knee = s_thigh * knee_moco
+    ankle = s_shank * ankle_moco
+    lumbar = s_pelvis * (lumbar_moco - hip_moco)
+
+    def moco_point(body: str, p: np.ndarray) -> np.ndarray:
+        """A point given in a 2D_gait.osim body frame, in our body frame, scaled."""
+        if body == "pelvis":
+            return s_pelvis * (p - hip_moco)
+        if body == "femur":
+            return s_thigh * p
+        if body == "tibia":
+            return s_shank * p
+        if body == "calcn":
+            return s_foot * (calcn_moco + p)
+        raise InputError(f"gait2d: unknown Moco body {body!r} in a muscle path")
+
+    def moco_point_unscaled(body: str, p: np.ndarray) -> np.ndarray:
+        if body == "pelvis":
+            return p - hip_moco
+        if body == "calcn":
+            return calcn_moco + p
+        return p
+
+    # ---------------------------------------------------------- contact
+    spheres_raw = raw["contact"]["spheres"]
+    sphere_local = {
+        name: moco_point("calcn", _vec(s["location_moco"], f"contact.spheres.{name}"))
+        for name, s in spheres_raw.items()
+    }
+    ball_name = "ball" if "ball" in sphere_local else list(sphere_local)[-1]
+    ball = sphere_local[ball_name]
+
+    # ---------------------------------------------------------- bodies
+    def inertia(m: float, rg: float) -> float:
+        return m * rg * rg
+
+    torso = seg["torso"]
+    pelvis = seg["pelvis"]
+    m_pelvis = pelvis["mass_fraction"] * M
+    m_torso = torso["mass_fraction"] * M
+    m_thigh = seg["thigh"]["mass_fraction"] * M
+    m_shank = seg["shank"]["mass_fraction"] * M
+    m_foot = seg["foot"]["mass_fraction"] * M
+    m_arm = seg["arm"]["mass_fraction"] * M
+    shoulder_above_hip = (torso["shoulder_height_fraction"] - torso["hip_height_fraction"]) * H
+    shoulder = np.array([-lumbar[0], shoulder_above_hip - lumbar[1]])
+    foot_len = float(np.linalg.norm(ball))
+
+    bodies: list[Body] = [
+        Body(
+            "pelvis",
+            None,
+            None,
+            (0.0, 0.0),
+            m_pelvis,
+            _t(s_pelvis * _vec(pelvis["com_moco"], "segments.pelvis.com_moco")),
+            inertia(m_pelvis, s_pelvis * pelvis["gyration_moco"]),
+        ),
+        Body(
+            "torso",
+            "pelvis",
+            "lumbar_extension",
+            _t(lumbar),
+            m_torso,
+            _t(s_pelvis * _vec(torso["com_moco"], "segments.torso.com_moco")),
+            inertia(m_torso, s_pelvis * torso["gyration_moco"]),
+        ),
+    ]
+    for side in SIDES:
+        bodies += [
+            Body(
+                f"femur_{side}",
+                "pelvis",
+                f"hip_flexion_{side}",
+                (0.0, 0.0),
+                m_thigh,
+                _t(seg["thigh"]["com_fraction"] * knee),
+                inertia(m_thigh, seg["thigh"]["gyration_fraction"] * L_thigh),
+            ),
+            Body(
+                f"tibia_{side}",
+                f"femur_{side}",
+                f"knee_angle_{side}",
+                _t(knee),
+                m_shank,
+                _t(seg["shank"]["com_fraction"] * ankle),
+                inertia(m_shank, seg["shank"]["gyration_fraction"] * L_shank),
+            ),
+            Body(
+                f"foot_{side}",
+                f"tibia_{side}",
+                f"ankle_angle_{side}",
+                _t(ankle),
+                m_foot,
+                _t(seg["foot"]["com_fraction"] * ball),
+                inertia(m_foot, seg["foot"]["gyration_fraction"] * foot_len),
+            ),
+        ]
+    for side in SIDES:
+        bodies.append(
+            Body(
+                f"arm_{side}",
+                "torso",
+                f"arm_flex_{side}",
+                _t(shoulder),
+                m_arm,
+                (0.0, -seg["arm"]["com_fraction"] * L_arm),
+                inertia(m_arm, seg["arm"]["gyration_fraction"] * L_arm),
+            )
+        )
+
+    spheres = tuple(
+        Sphere(f"{name}_{side}", f"foot_{side}", _t(sphere_local[name]), float(s["radius"]), side)
+        for side in SIDES
+        for name, s in spheres_raw.items()
+    )
+
+    # ---------------------------------------------------------- ranges, passive
+    coords_raw = raw["coordinates"]
+
+    def coord_entry(c: str) -> dict[str, Any]:
+        if c in coords_raw:
+            return coords_raw[c]
+        base = c.rsplit("_", 1)[0]
+        return coords_raw[base]
+
+    ranges: dict[str, tuple[float, float]] = {}
+    passive: dict[str, dict[str, Any]] = {}
+    for c in COORDINATES:
+        entry = coord_entry(c)
+        lo, hi = (float(v) for v in entry["range"])
+        if not lo < hi:
+            raise InputError(f"gait2d: range of {c!r} must be [lower, upper] with lower < upper")
+        ranges[c] = (lo, hi)
+        if "passive_k" in entry:
+            passive[c] = {
+                "k": tuple(float(v) for v in entry["passive_k"]),
+                "theta": tuple(float(v) for v in entry["passive_theta"]),
+                "damping": float(entry.get("damping", 0.0)),
+            }
+
+    # ---------------------------------------------------------- actuators
+    actuators: list[TorqueActuator] = []
+    for name, spec in raw.get("torque_actuators", {}).items():
+        coord = spec.get("coordinate", name)
+        targets = [(name, coord)] if coord in COORDINATES else [
+            (f"{name}_{s}", f"{coord}_{s}") for s in SIDES
+        ]
+        for act_name, c in targets:
+            if c not in COORDINATES:
+                raise InputError(f"gait2d: torque actuator {name!r} names unknown coordinate {c!r}")
+            actuators.append(
+                TorqueActuator(act_name, c, float(spec["max_torque"]), float(spec["time_constant"]))
+            )
+
+    # ---------------------------------------------------------- muscles
+    mm = {k: float(v) for k, v in raw["muscle_model"].items()}
+    pat = raw.get("patella", {})
+    knots = np.asarray(pat.get("knee_knots", []), dtype=float)
+    degree = int(pat.get("degree", 4))
+    pat_scale = float(pat.get("scale", 1.0))
+
+    def patella_poly(name: str, s: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        spec = pat[name]
+        px = np.polyfit(knots, s * pat_scale * np.asarray(spec["x"], dtype=float), degree)
+        py = np.polyfit(knots, s * pat_scale * np.asarray(spec["y"], dtype=float), degree)
+        return tuple(float(v) for v in px), tuple(float(v) for v in py)
+
+    f_scale = (M / float(moco["total_mass"])) ** (2.0 / 3.0)
+    muscles: list[Muscle] = []
+    from .skeleton import neutral_path_length  # local: needs only numpy
+
+    for side in SIDES:
+        for base, spec in raw["muscles"].items():
+            pts: list[PathPoint] = []
+            pts_moco: list[PathPoint] = []
+            for body, x, y in spec["path"]:
+                if body.startswith("patella_"):
+                    key = body[len("patella_"):]
+                    px, py = patella_poly(key, s_shank)
+                    px0, py0 = patella_poly(key, 1.0)
+                    pts.append(PathPoint(f"tibia_{side}", coordinate=f"knee_angle_{side}", poly_x=px, poly_y=py))
+                    pts_moco.append(PathPoint(f"tibia_{side}", coordinate=f"knee_angle_{side}", poly_x=px0, poly_y=py0))
+                    continue
+                p = np.array([float(x), float(y)])
+                our_body = {"pelvis": "pelvis", "femur": f"femur_{side}", "tibia": f"tibia_{side}", "calcn": f"foot_{side}"}[body]
+                pts.append(PathPoint(our_body, _t(moco_point(body, p))))
+                pts_moco.append(PathPoint(our_body, _t(moco_point_unscaled(body, p))))
+            conditional = None
+            if "conditional" in spec:
+                k_c, coord_c, lo_c, hi_c = spec["conditional"]
+                k_c = int(k_c)
+                if not 0 < k_c < len(pts) - 1:
+                    raise InputError(f"gait2d muscle {base!r}: conditional point index {k_c} must be inside the path")
+                coord_c = f"{coord_c}_{side}" if f"{coord_c}_{side}" in COORDINATES else coord_c
+                if coord_c not in COORDINATES:
+                    raise InputError(f"gait2d muscle {base!r}: unknown coordinate {coord_c!r}")
+                conditional = (k_c, coord_c, float(lo_c), float(hi_c))
+                if not (conditional[2] <= 0.0 <= conditional[3]):  # inactive in the neutral pose
+                    pts_neutral = pts[:k_c] + pts[k_c + 1 :]
+                    pts_moco = pts_moco[:k_c] + pts_moco[k_c + 1 :]
+                else:
+                    pts_neutral = pts
+            else:
+                pts_neutral = pts
+            # Musculotendon length ratio (scaled / Moco geometry) in the neutral pose.
+            L_ours = neutral_path_length(pts_neutral, {"knee": knee, "ankle": ankle})
+            L_moco = neutral_path_length(pts_moco, {"knee": knee_moco, "ankle": ankle_moco})
+            ratio = L_ours / L_moco
+            fmax = float(spec["max_isometric_force"]) * f_scale
+            lopt = float(spec["optimal_fiber_length"]) * ratio
+            muscles.append(
+                Muscle(
+                    name=f"{base}_{side}",
+                    side=side,
+                    max_isometric_force=fmax,
+                    optimal_fiber_length=lopt,
+                    tendon_slack_length=float(spec["tendon_slack_length"]) * ratio,
+                    pennation_angle=float(spec["pennation_angle"]),
+                    max_contraction_velocity=float(spec["max_contraction_velocity"]),
+                    slow_twitch=float(spec["slow_twitch"]),
+                    # muscle mass = PCSA * density * l_opt, PCSA = F_max / sigma
+                    mass=fmax / mm["specific_tension"] * mm["muscle_density"] * lopt,
+                    path=tuple(pts),
+                    conditional=conditional,
+                )
+            )
+
+    contact = {k: float(v) for k, v in raw["contact"].items() if not isinstance(v, dict)}
+    return Parameters(
+        body_mass=M,
+        height=H,
+        gravity=g,
+        coordinates=COORDINATES,
+        bodies=tuple(bodies),
+        spheres=spheres,
+        muscles=tuple(muscles),
+        torque_actuators=tuple(actuators),
+        ranges=ranges,
+        passive=passive,
+        contact=contact,
+        muscle_model=mm,
+        mujoco=dict(raw.get("mujoco", {})),
+        scales=scales,
+        source=source,
+        raw=raw,
+    )

@@ -1,0 +1,62 @@
+"""Every model folder under data/models/ is registered, loaded and stepped.
+
+A folder ``data/models/<name>/`` must hold a ``README.md`` and a parameter
+file, and an entry point ``<name>`` in the ``paretogait.models`` group must
+load it.  The test builds each view the model declares and steps it: the
+CasADi view's implicit dynamics at a neutral state, and 200 MuJoCo steps.
+"""
+
+from __future__ import annotations
+
+from importlib.metadata import entry_points
+
+import numpy as np
+import pytest
+
+from paretogait.paths import models_dir
+
+MODEL_DIRS = sorted(p for p in models_dir().iterdir() if p.is_dir()) if models_dir().is_dir() else []
+
+
+def _entry_point(name: str):
+    for ep in entry_points(group="paretogait.models"):
+        if ep.name == name:
+            return ep
+    return None
+
+
+def test_there_is_at_least_one_model() -> None:
+    assert MODEL_DIRS, f"no model folders under {models_dir()}"
+
+
+@pytest.mark.parametrize("folder", MODEL_DIRS, ids=[p.name for p in MODEL_DIRS])
+def test_model_folder_loads_and_steps(folder) -> None:
+    assert (folder / "README.md").is_file(), f"{folder} has no README.md stating its sources"
+    data_files = [p for p in folder.iterdir() if p.suffix in (".toml", ".json", ".yaml", ".yml")]
+    assert data_files, f"{folder} has no parameter file"
+    ep = _entry_point(folder.name)
+    assert ep is not None, f"no entry point {folder.name!r} in the paretogait.models group"
+    model = ep.load()()
+    signals = model.signals()
+    assert "q" in signals and "qdot" in signals
+
+    if "casadi" in model.capabilities:
+        view = model.casadi_view()
+        f = view.dynamics_residual
+        args = [np.zeros(f.size_in(i)) for i in range(f.n_in())]
+        res = np.asarray(f(*args))
+        assert np.all(np.isfinite(res))
+    if "mujoco" in model.capabilities:
+        import mujoco
+
+        mv = model.mujoco_view()
+        sim = mv.simulator()
+        q0 = np.zeros(len(model.coordinate_names()))
+        q0[model.coordinate_names().index("pelvis_ty")] = 1.0
+        sim.reset(q0)
+        e = np.full(len(model.muscle_names()), 0.05)
+        for _ in range(200):
+            sim.step(e, np.zeros(mv.model.nu))
+        assert np.all(np.isfinite(sim.data.qpos)) and np.all(np.isfinite(sim.a))
+        assert sim.data.time == pytest.approx(200 * mv.model.opt.timestep)
+        mujoco.mj_forward(mv.model, sim.data)

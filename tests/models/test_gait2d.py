@@ -1,0 +1,402 @@
+"""gait2d: the CasADi view against MuJoCo, muscle geometry, contact, mirror, scaling."""
+
+from __future__ import annotations
+
+import pickle
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+casadi = pytest.importorskip("casadi")
+mujoco = pytest.importorskip("mujoco")
+
+from scipy.optimize import brentq, fsolve  # noqa: E402
+
+from paretogait_plugins.models.gait2d import Gait2D  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def model() -> Gait2D:
+    return Gait2D()
+
+
+@pytest.fixture(scope="module")
+def view(model: Gait2D):
+    return model.casadi_view()
+
+
+def _random_states(model: Gait2D, n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    P = model.parameters()
+    lo = np.array([P.ranges[c][0] for c in P.coordinates])
+    hi = np.array([P.ranges[c][1] for c in P.coordinates])
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(lo, hi, size=(n, lo.size))
+    qdot = rng.normal(0.0, 3.0, size=(n, lo.size))
+    qddot = rng.normal(0.0, 20.0, size=(n, lo.size))
+    return q, qdot, qddot
+
+
+# ------------------------------------------------------------- skeleton
+def test_inverse_dynamics_matches_mj_inverse(model: Gait2D, view) -> None:
+    mv = model.mujoco_view()
+    m = mv.model
+    m_opt_flags = m.opt.disableflags
+    m.opt.disableflags = m_opt_flags | mujoco.mjtDisableBit.mjDSBL_CONTACT | mujoco.mjtDisableBit.mjDSBL_LIMIT
+    try:
+        d = mujoco.MjData(m)
+        Q, Qd, Qdd = _random_states(model, 200, seed=1)
+        errors = []
+        for q, qd, qdd in zip(Q, Qd, Qdd):
+            d.qpos[:] = mv.q_to_qpos(q)
+            d.qvel[:] = mv.qdot_to_qvel(qd)
+            d.qacc[:] = mv.qdot_to_qvel(qdd)
+            mujoco.mj_inverse(m, d)
+            tau_mj = mv.qvel_to_qdot(d.qfrc_inverse)
+            tau = np.asarray(view.inverse_dynamics(q, qd, qdd, np.zeros((2, view.ns)))).ravel()
+            errors.append(np.linalg.norm(tau - tau_mj) / np.linalg.norm(tau_mj))
+    finally:
+        m.opt.disableflags = m_opt_flags
+    assert max(errors) < 1e-6, f"max relative error {max(errors):.3g}"
+
+
+def test_mass_matrix_and_bias_reproduce_inverse_dynamics(model: Gait2D, view) -> None:
+    Q, Qd, Qdd = _random_states(model, 5, seed=2)
+    for q, qd, qdd in zip(Q, Qd, Qdd):
+        M = np.asarray(view.mass_matrix(q))
+        bias = np.asarray(view.bias_forces(q, qd)).ravel()
+        tau = np.asarray(view.inverse_dynamics(q, qd, qdd, np.zeros((2, view.ns)))).ravel()
+        np.testing.assert_allclose(M @ qdd + bias, tau, rtol=1e-10, atol=1e-8)
+        assert np.allclose(M, M.T) and np.all(np.linalg.eigvalsh(M) > 0)
+
+
+def test_total_mass_and_mjcf_inertias(model: Gait2D) -> None:
+    mv = model.mujoco_view()
+    P = model.parameters()
+    assert abs(P.total_mass - model.body_mass) < 1e-9
+    assert abs(float(np.sum(mv.model.body_mass)) - model.body_mass) < 1e-9
+    for b in P.bodies:
+        bid = mv.model.body(b.name).id
+        assert mv.model.body_mass[bid] == pytest.approx(b.mass)
+        assert mv.model.body_inertia[bid][1] == pytest.approx(b.inertia)
+
+
+# ------------------------------------------------------------- muscles
+def test_moment_arms_equal_minus_dl_dq(model: Gait2D, view) -> None:
+    Q, _, _ = _random_states(model, 8, seed=3)
+    h = 1e-6
+    for q in Q:
+        _, R = view.muscle_geometry(q)
+        R = np.asarray(R)
+        for j in range(view.nq):
+            dq = np.zeros(view.nq)
+            dq[j] = h
+            lp = np.asarray(view.muscle_geometry(q + dq)[0]).ravel()
+            lm = np.asarray(view.muscle_geometry(q - dq)[0]).ravel()
+            fd = -(lp - lm) / (2 * h)
+            np.testing.assert_allclose(R[:, j], fd, atol=1e-7, err_msg=f"coordinate {j}")
+
+
+def test_moment_arm_signs_in_neutral_pose(model: Gait2D, view) -> None:
+    """Anatomical sanity: extensors/flexors have the OpenSim-convention signs."""
+    R = np.asarray(view.muscle_geometry(np.zeros(view.nq))[1])
+    names = model.muscle_names()
+    c = model.coordinate_names()
+
+    def r(muscle: str, coord: str) -> float:
+        return float(R[names.index(muscle), c.index(coord)])
+
+    assert r("hamstrings_r", "hip_flexion_r") < -0.03 and r("hamstrings_r", "knee_angle_r") < -0.01
+    assert r("gluteus_maximus_r", "hip_flexion_r") < -0.03
+    assert r("iliopsoas_r", "hip_flexion_r") > 0.02
+    assert r("rectus_femoris_r", "hip_flexion_r") > 0.02 and r("rectus_femoris_r", "knee_angle_r") > 0.02
+    assert r("vasti_r", "knee_angle_r") > 0.02 and r("vasti_r", "hip_flexion_r") == 0.0
+    assert r("gastrocnemius_r", "ankle_angle_r") < -0.03 and r("soleus_r", "ankle_angle_r") < -0.03
+    assert r("tibialis_anterior_r", "ankle_angle_r") > 0.03
+    # lengths do not depend on the pelvis coordinates at all (structurally)
+    assert np.all(R[:, :3] == 0.0)
+
+
+def test_muscle_force_curves_and_rigid_tendon(model: Gait2D, view) -> None:
+    q = np.zeros(view.nq)
+    F0 = np.asarray(view.muscle_forces(q, np.zeros(view.nq), np.zeros(view.nm))[0]).ravel()
+    F1 = np.asarray(view.muscle_forces(q, np.zeros(view.nq), np.ones(view.nm))[0]).ravel()
+    Fmax = np.array([m.max_isometric_force for m in model.parameters().muscles])
+    assert np.all(F1 > F0)
+    assert np.all(F1 - F0 <= Fmax * 1.01)  # at most F_max * f_L * f_V(0) * cos(alpha)
+    # shortening lowers the force, lengthening raises it (force-velocity)
+    qd = np.zeros(view.nq)
+    qd[model.coordinate_names().index("knee_angle_r")] = 2.0  # knee extending: vasti shorten
+    iv = model.muscle_names().index("vasti_r")
+    Fs = np.asarray(view.muscle_forces(q, qd, np.ones(view.nm))[0]).ravel()[iv]
+    Fl = np.asarray(view.muscle_forces(q, -qd, np.ones(view.nm))[0]).ravel()[iv]
+    assert Fs < F1[iv] < Fl
+
+
+def test_activation_dynamics_time_constants(model: Gait2D, view) -> None:
+    sim = model.mujoco_view().simulator()
+    e = np.linspace(0, 1, view.nm)
+    a = np.linspace(1, 0, view.nm) * 0.9 + 0.05
+    np.testing.assert_allclose(
+        sim.activation_rate(e, a), np.asarray(view.activation_dynamics(e, a)).ravel(), rtol=1e-12
+    )
+    # activating from 0 with e = 1: initial rate about 1/(tau_act * 0.5); deactivating: a*0.5/... etc.
+    up = float(view.activation_dynamics(np.ones(1) * 1.0, np.zeros(1))[0])
+    assert up == pytest.approx(1.0 / (0.015 * 0.5), rel=1e-3)
+
+
+def test_torque_actuator_dynamics_match_mujoco_filter(model: Gait2D, view) -> None:
+    mv = model.mujoco_view()
+    d = mujoco.MjData(mv.model)
+    d.ctrl[:] = [0.5, 1.0, -1.0]
+    dt = mv.model.opt.timestep
+    a = np.zeros(view.na)
+    for _ in range(20):
+        mujoco.mj_step(mv.model, d)
+        a = a + dt * np.asarray(view.torque_activation_dynamics(d.ctrl, a)).ravel()
+    order = [mv.actuator_names.index(n) for n in model.torque_actuator_names()]
+    np.testing.assert_allclose(np.asarray(d.act)[order], a, rtol=1e-10, atol=1e-12)
+
+
+def test_mujoco_applies_the_documented_muscle_model(model: Gait2D, view) -> None:
+    mv = model.mujoco_view()
+    Q, Qd, _ = _random_states(model, 5, seed=4)
+    a = np.random.default_rng(5).uniform(0, 1, view.nm)
+    for q, qd in zip(Q, Qd):
+        qfrc, F = mv.applied_forces(mv.q_to_qpos(q), mv.qdot_to_qvel(qd), a)
+        tau, tau_m, tau_p, _ = view.joint_torques(q, qd, a, np.zeros(view.na))
+        np.testing.assert_allclose(mv.qvel_to_qdot(qfrc), np.asarray(tau_m + tau_p).ravel(), rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(F, np.asarray(view.muscle_forces(q, qd, a)[0]).ravel(), rtol=1e-12)
+
+
+# ------------------------------------------------------------- contact
+def _rigid_standing_pose(model: Gait2D, view) -> np.ndarray:
+    """Upright pose, every joint at 0 except the ankles, which lean the body so
+    that its COM lies 40 % of the way from heel to ball, with both spheres of
+    each foot touching the ground."""
+    P = model.parameters()
+    c = model.coordinate_names()
+    sph = {s.name: s for s in P.spheres}
+    h, b = np.array(sph["heel_r"].pos), np.array(sph["ball_r"].pos)
+    dh, db = h[1] - sph["heel_r"].radius, b[1] - sph["ball_r"].radius
+    phi = -np.arctan2(db - dh, b[0] - h[0])  # foot angle that levels both spheres
+
+    def pose(tilt: float) -> np.ndarray:
+        q = np.zeros(len(c))
+        q[c.index("pelvis_tilt")] = tilt
+        q[c.index("ankle_angle_r")] = q[c.index("ankle_angle_l")] = phi - tilt
+        return q
+
+    def frac(tilt: float) -> float:
+        com, sp, _, _ = view.kinematics(pose(tilt))
+        sp = np.asarray(sp)
+        return (float(com[0]) - sp[0, 0]) / (sp[0, 1] - sp[0, 0])
+
+    q = pose(brentq(lambda t: frac(t) - 0.4, -0.4, 0.4))
+    _, sp, _, _ = view.kinematics(q)
+    sp = np.asarray(sp)
+    q[c.index("pelvis_ty")] -= min(sp[1, k] - s.radius for k, s in enumerate(P.spheres))
+    return q
+
+
+def test_rigid_drop_comes_to_rest_in_mujoco(model: Gait2D, view) -> None:
+    q0 = _rigid_standing_pose(model, view)
+    c = model.coordinate_names()
+    locked = {name: float(q0[i]) for i, name in enumerate(c) if not name.startswith("pelvis")}
+    mv = model.mujoco_view(locked=locked)
+    m, d = mv.model, mujoco.MjData(mv.model)
+    assert m.nq == 3  # rigid body in the plane
+    q_drop = q0.copy()
+    q_drop[c.index("pelvis_ty")] += 0.05
+    d.qpos[:] = mv.q_to_qpos(q_drop)
+    for _ in range(int(3.0 / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+    assert np.max(np.abs(d.qvel)) < 1e-3, "not at rest"
+    gids = list(mv.sphere_geoms.values())
+    depth = np.array([m.geom_size[g][0] - d.geom_xpos[g][2] for g in gids])
+    assert np.all(depth < 0.01), depth
+    assert np.all(depth > 0), "every sphere should carry load"
+    cf = mv.contact_forces(d)
+    ratio = (cf["grf_r"][1] + cf["grf_l"][1]) / model.weight
+    assert abs(ratio - 1.0) < 0.05, ratio
+
+
+def test_casadi_contact_balances_body_weight_with_small_penetration(model: Gait2D, view) -> None:
+    q0 = _rigid_standing_pose(model, view)
+    c = model.coordinate_names()
+    iy, it = c.index("pelvis_ty"), c.index("pelvis_tilt")
+    zero = np.zeros(view.nq)
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        q = q0.copy()
+        q[iy], q[it] = x
+        f = view.contact(q, zero)[0]
+        return np.asarray(view.inverse_dynamics(q, zero, zero, f)).ravel()[[iy, it]]
+
+    x, info, ok, msg = fsolve(residual, [q0[iy], q0[it]], full_output=True)
+    assert ok == 1, msg
+    q = q0.copy()
+    q[iy], q[it] = x
+    f, grf_r, grf_l, _, depth, _ = view.contact(q, zero)
+    total = float(grf_r[1] + grf_l[1])
+    assert total == pytest.approx(model.weight, rel=1e-6)
+    assert np.all(np.asarray(depth) < 0.01), np.asarray(depth).ravel()
+    assert abs(float(grf_r[0])) < 1e-6  # no slip, no friction
+
+
+def test_contact_is_smooth_and_friction_opposes_slip(model: Gait2D, view) -> None:
+    q = _rigid_standing_pose(model, view)
+    qd = np.zeros(view.nq)
+    qd[0] = 0.5  # sliding forward
+    f = np.asarray(view.contact(q, qd)[0])
+    assert np.all(f[0] < 0) and np.all(f[1] > 0)
+    # differentiable everywhere: the Jacobian exists and is finite across touch-down
+    qs = casadi.SX.sym("q", view.nq)
+    J = casadi.Function("J", [qs], [casadi.jacobian(view.contact(qs, casadi.DM(qd))[0], qs)])
+    for dy in (-0.02, 0.0, 1e-9, 0.005):
+        q2 = q.copy()
+        q2[1] += dy
+        assert np.all(np.isfinite(np.asarray(J(q2))))
+
+
+# ------------------------------------------------------------- mirror
+def test_mirror_is_an_involution(model: Gait2D) -> None:
+    mir = model.mirror
+    rng = np.random.default_rng(6)
+    for signal, n in (("q", 12), ("a", 18), ("a_torque", 3), ("e", 18)):
+        x = rng.normal(size=n)
+        np.testing.assert_array_equal(mir.apply(signal, mir.apply(signal, x)), x)
+        P = mir.matrix(signal)
+        np.testing.assert_array_equal(P @ P, np.eye(n))
+    q = casadi.SX.sym("q", 12)
+    twice = casadi.Function("f", [q], [mir.apply("q", mir.apply("q", q))])
+    x = rng.normal(size=12)
+    np.testing.assert_allclose(np.asarray(twice(x)).ravel(), x)
+
+
+def test_mirror_maps_right_stance_to_left_stance(model: Gait2D, view) -> None:
+    c = model.coordinate_names()
+    q = _rigid_standing_pose(model, view)
+    # right stance: left leg swinging (hip flexed, knee flexed), arms opposite
+    q[c.index("hip_flexion_l")] = 0.6
+    q[c.index("knee_angle_l")] = -1.2
+    q[c.index("arm_flex_r")] = 0.3
+    q[c.index("arm_flex_l")] = -0.2
+    qd = np.linspace(-1, 1, 12)
+    a = np.linspace(0.01, 0.9, 18)
+    a_t = np.array([0.1, 0.2, -0.3])
+    mir = model.mirror
+    qm, qdm, am, atm = mir.mirror_state(q, qd, a, a_t)
+    _, grf_r, grf_l, _, _, _ = view.contact(q, qd)
+    _, grf_rm, grf_lm, _, _, _ = view.contact(qm, qdm)
+    assert float(grf_r[1]) > 100 and abs(float(grf_l[1])) < 1.0  # left foot in the air
+    np.testing.assert_allclose(np.asarray(grf_lm).ravel(), np.asarray(grf_r).ravel(), rtol=1e-12)
+    np.testing.assert_allclose(np.asarray(grf_rm).ravel(), np.asarray(grf_l).ravel(), atol=1e-9)
+    # muscle forces of the mirrored state are the mirrored muscle forces
+    F = np.asarray(view.muscle_forces(q, qd, a)[0]).ravel()
+    Fm = np.asarray(view.muscle_forces(qm, qdm, am)[0]).ravel()
+    np.testing.assert_allclose(Fm, mir.apply("F_muscle", F), rtol=1e-12)
+    np.testing.assert_allclose(
+        np.asarray(view.actuator_torques(atm)).ravel(), mir.apply("tau", np.asarray(view.actuator_torques(a_t)).ravel())
+    )
+    assert model.muscle_names()[mir.muscle_perm[0]] == "hamstrings_l"
+
+
+# ------------------------------------------------------------- scaling
+def test_scaling_by_body_mass_and_height() -> None:
+    ref = Gait2D(body_mass=75.0, height=1.75).parameters()
+    k_m, k_h = 1.2, 1.1
+    sc = Gait2D(body_mass=75.0 * k_m, height=1.75 * k_h).parameters()
+    assert sc.total_mass == pytest.approx(75.0 * k_m)
+    for b0, b1 in zip(ref.bodies, sc.bodies):
+        assert b1.mass == pytest.approx(k_m * b0.mass)
+        np.testing.assert_allclose(b1.com, k_h * np.array(b0.com), atol=1e-12)
+        np.testing.assert_allclose(b1.joint_pos, k_h * np.array(b0.joint_pos), atol=1e-12)
+        assert b1.inertia == pytest.approx(k_m * k_h**2 * b0.inertia)
+    for s0, s1 in zip(ref.spheres, sc.spheres):
+        np.testing.assert_allclose(s1.pos, k_h * np.array(s0.pos))
+    for m0, m1 in zip(ref.muscles, sc.muscles):
+        assert m1.max_isometric_force == pytest.approx(k_m ** (2 / 3) * m0.max_isometric_force)
+        assert m1.optimal_fiber_length == pytest.approx(k_h * m0.optimal_fiber_length)
+        assert m1.tendon_slack_length == pytest.approx(k_h * m0.tendon_slack_length)
+    # Winter's fractions at the reference subject
+    thigh = ref.body("tibia_r").joint_pos
+    assert np.hypot(*thigh) == pytest.approx(0.245 * 1.75)
+    assert ref.body("femur_r").mass == pytest.approx(0.100 * 75.0)
+
+
+def test_invalid_subject_is_an_input_error() -> None:
+    from paretogait.errors import InputError
+
+    with pytest.raises(InputError, match="body_mass"):
+        Gait2D(body_mass=-1.0).parameters()
+
+
+# ------------------------------------------------------------- metabolics, signals
+def test_metabolic_rate_is_positive_and_grows_with_excitation(model: Gait2D, view) -> None:
+    Q, Qd, _ = _random_states(model, 20, seed=7)
+    for q, qd in zip(Q, Qd):
+        lo = np.asarray(view.metabolic(q, qd, np.full(18, 0.1), np.full(18, 0.1))[0]).ravel()
+        hi = np.asarray(view.metabolic(q, qd, np.full(18, 0.6), np.full(18, 0.6))[0]).ravel()
+        assert np.all(lo > 0) and np.all(hi > 0)
+        assert hi.sum() > lo.sum()
+
+
+def test_signals_function_matches_declared_signals(model: Gait2D, view) -> None:
+    declared = model.signals()
+    required = {"q", "qdot", "qddot", "a", "e", "adot", "a_torque", "a_arms", "F_muscle", "tau",
+                "tau_passive", "grf_r", "grf_l", "edot"}
+    assert required <= set(declared)
+    f = view.signals
+    assert set(f.name_out()) == set(declared)
+    for name in f.name_out():
+        assert f.size1_out(name) == declared[name].size, name
+    assert declared["a_arms"].labels == ("arm_flex_r", "arm_flex_l")
+    # one call on 50 collocation points through map
+    n = 50
+    args = [np.zeros((f.size1_in(i), n)) for i in range(f.n_in())]
+    args[0][1, :] = 0.95
+    out = f.map(n)(*args)
+    assert all(np.all(np.isfinite(np.asarray(o))) for o in out)
+
+
+def test_reference_maps(model: Gait2D) -> None:
+    maps = model.reference_maps()
+    sig = model.signals()
+    for r in maps.values():
+        assert r.channel in sig[r.signal].labels
+    assert maps["knee_angle"].scale == pytest.approx(np.pi / 180)
+    assert maps["grf_vertical"].scale == pytest.approx(75.0 * 9.81)
+    assert maps["ankle_moment"].scale == pytest.approx(75.0)
+
+
+def test_dynamics_residual_is_inverse_dynamics_minus_joint_torques(model: Gait2D, view) -> None:
+    Q, Qd, Qdd = _random_states(model, 3, seed=8)
+    a = np.full(18, 0.2)
+    at = np.array([0.1, -0.2, 0.3])
+    for q, qd, qdd in zip(Q, Qd, Qdd):
+        f = view.contact(q, qd)[0]
+        tau_id = np.asarray(view.inverse_dynamics(q, qd, qdd, f)).ravel()
+        tau = np.asarray(view.joint_torques(q, qd, a, at)[0]).ravel()
+        np.testing.assert_allclose(
+            np.asarray(view.dynamics_residual(q, qd, qdd, a, at)).ravel(), tau_id - tau, rtol=1e-10, atol=1e-8
+        )
+
+
+def test_plugin_rules(model: Gait2D) -> None:
+    model.casadi_view()
+    clone = pickle.loads(pickle.dumps(model))
+    assert not hasattr(clone, "casadi_view_")
+    assert clone.get_params() == {"body_mass": 75.0, "height": 1.75, "parameter_file": None}
+    assert model.capabilities == frozenset({"casadi", "mujoco"})
+
+
+def test_import_is_light() -> None:
+    code = (
+        "import sys; import paretogait_plugins.models.gait2d as g; "
+        "g.Gait2D().signals(); "
+        "print('casadi' in sys.modules, 'mujoco' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "False"]
