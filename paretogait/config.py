@@ -39,7 +39,15 @@ import typing
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    ValidationError,
+    create_model,
+    model_validator,
+)
 
 from paretogait.errors import ConfigError
 
@@ -151,6 +159,13 @@ class StudySpec(_Strict):
     base_dir: str = "."
     #: The study file's text, stored verbatim in the HDF5 file.
     source_text: str = ""
+    #: Where the text came from (the path as given), the prefix of build errors.
+    _source: str = PrivateAttr(default="<study>")
+
+    @property
+    def source(self) -> str:
+        """The study file's path as given (``"<study>"`` for text parsed without one)."""
+        return self._source
 
     def resolve(self, path: str) -> Path:
         return expand_path(path, Path(self.base_dir))
@@ -231,12 +246,14 @@ def parse_study(text: str, *, source: str = "<study>", base_dir: str | Path = ".
         if reserved in data:
             raise ConfigError(f"{source}: {reserved}: unknown key")
     try:
-        return StudySpec.model_validate(
+        spec = StudySpec.model_validate(
             {**data, "base_dir": str(base_dir), "source_text": text}
         )
     except ValidationError as exc:
         _raise_validation(exc, source, StudySpec)
         raise  # unreachable
+    spec._source = source
+    return spec
 
 
 def load_study_file(path: str | Path) -> StudySpec:

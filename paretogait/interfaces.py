@@ -335,6 +335,8 @@ class Problem:
 
     ``token`` identifies the problem (a hash of the study's lower-level
     configuration) so that worker processes can cache what they build from it.
+    ``reference`` is the study's reference data (or ``None``), for solvers that
+    build data-informed initial guesses from it.
     """
 
     model: Model
@@ -343,6 +345,7 @@ class Problem:
     normalization: Normalization
     token: str = ""
     settings: dict[str, Any] = field(default_factory=dict)
+    reference: Any = None
 
     @property
     def n_obj(self) -> int:

@@ -8,7 +8,9 @@ Order of a run:
    names, settings, weights, a missing reference file) and check that they
    fit together (objective signals, solver capabilities, search fitness);
 2. create the study file, or open it when resuming (the study file must be
-   the same study: same lower level, search and reference);
+   the same study: the same validated plugin settings, the same other
+   sections but ``[executor]``/``[storage]``, and a reference file with the
+   same contents, by SHA-256);
 3. normalisation: for ``kind = "anchors"``, one single-objective solve per
    objective (weighted sum with ``w = e_i``, raw objectives) gives the utopia
    (``min_i J_j``) and nadir (``max_i J_j``) points, stored once per study;
@@ -76,6 +78,8 @@ class BuiltStudy:
     metric_labels: list[str]
     reference: Any
     plugins: list[dict[str, Any]]
+    #: SHA-256 (hex) of the reference file's bytes; ``""`` without ``[reference]``.
+    reference_sha256: str = ""
 
     @property
     def n_obj(self) -> int:
@@ -98,8 +102,54 @@ def _plugin_record(family: str, name: str, obj: Any) -> dict[str, Any]:
     }
 
 
+def _study_identity(spec: StudySpec, plugins: list[dict[str, Any]]) -> dict[str, Any]:
+    """What makes two study files the same study, for ``--resume``.
+
+    The plugins as built (name and validated settings, defaults included, so
+    writing a default out changes nothing) and every other section but
+    ``[executor]`` and ``[storage]`` as parsed.
+    """
+    sections = spec.model_dump(include={"study", "normalization", "reference"})
+    if spec.reference is not None:
+        sections["reference"]["metrics"] = [m.label or m.name for m in spec.reference.metrics]
+    records = [{"family": r["family"], "name": r["name"], "params": r["params"]} for r in plugins]
+    # through JSON, as stored: tuples become lists, unknown objects their str
+    return json.loads(json.dumps({"sections": sections, "plugins": records}, default=str))
+
+
+def _identity_difference(stored: dict[str, Any], given: dict[str, Any]) -> str:
+    """The first difference between two study identities, in words."""
+    for name in ("study", "normalization", "reference"):
+        if stored["sections"][name] != given["sections"][name]:
+            return f"[{name}] differs"
+    a, b = stored["plugins"], given["plugins"]
+    for ra, rb in zip(a, b):
+        if (ra["family"], ra["name"]) != (rb["family"], rb["name"]):
+            return f"{ra['family']} plugin {ra['name']!r} in the file, {rb['name']!r} now"
+        for key in sorted(set(ra["params"]) | set(rb["params"])):
+            va, vb = ra["params"].get(key, "(unset)"), rb["params"].get(key, "(unset)")
+            if va != vb:
+                return (f"{rb['family']} plugin {rb['name']!r}: {key} = {va!r} in the file, "
+                        f"{vb!r} now")
+    return f"{len(a)} plugins in the file, {len(b)} now"
+
+
 def build_study(spec: StudySpec) -> BuiltStudy:
-    """Build and cross-check every plugin of a study (no solving)."""
+    """Build and cross-check every plugin of a study (no solving).
+
+    Every error starts with the study file's path (``spec.source``), like the
+    errors found when the file is parsed.
+    """
+    try:
+        return _build(spec)
+    except ParetogaitError as exc:
+        msg = str(exc)
+        if msg.startswith(f"{spec.source}: "):
+            raise
+        raise type(exc)(f"{spec.source}: {msg}") from None
+
+
+def _build(spec: StudySpec) -> BuiltStudy:
     plugins: list[dict[str, Any]] = []
 
     def make(family: str, section: Any, where: str) -> Any:
@@ -133,6 +183,7 @@ def build_study(spec: StudySpec) -> BuiltStudy:
         normalization = Normalization.identity(n_obj)
 
     reference = None
+    reference_sha256 = ""
     metrics: list[Metric] = []
     labels: list[str] = []
     if spec.reference is not None:
@@ -141,6 +192,7 @@ def build_study(spec: StudySpec) -> BuiltStudy:
             raise ReferenceError_(f"reference file not found: {ref_path}")
         from paretogait.reference import load_reference
 
+        reference_sha256 = hashlib.sha256(ref_path.read_bytes()).hexdigest()
         extra = {q: m.unit for q, m in model.reference_maps().items()}
         reference = load_reference(ref_path, extra_units=extra)
         for i, m in enumerate(spec.reference.metrics):
@@ -162,13 +214,13 @@ def build_study(spec: StudySpec) -> BuiltStudy:
         _canonical(spec, exclude={"executor", "storage", "study", "search"}).encode()
     ).hexdigest()[:16]
     problem = Problem(model=model, objectives=objectives, scalarization=scal,
-                      normalization=normalization, token=token)
+                      normalization=normalization, token=token, reference=reference)
     names = problem.objective_names()
     for i, obj in enumerate(objectives):
         if not obj.plugin_name:
             obj.plugin_name = names[i]
     return BuiltStudy(spec, model, objectives, problem, solver, search, metrics, labels,
-                      reference, plugins)
+                      reference, plugins, reference_sha256)
 
 
 # ---------------------------------------------------------------------- tasks
@@ -206,7 +258,8 @@ def run_task(task: Task) -> TaskResult:
         if result.trajectory is None:
             result = replace(SolveResult.failed("solver returned no trajectory to compare",
                                                 status="no_trajectory"),
-                             wall_time=result.wall_time, iterations=result.iterations)
+                             wall_time=result.wall_time, iterations=result.iterations,
+                             info=result.info)
         else:
             try:
                 deviations = np.array([
@@ -218,7 +271,7 @@ def run_task(task: Task) -> TaskResult:
                     state="FAIL", F=result.F, status="metric_error",
                     message=f"deviation metric failed: {type(exc).__name__}: {exc}",
                     iterations=result.iterations, wall_time=result.wall_time,
-                    trajectory=result.trajectory, solution=result.solution,
+                    trajectory=result.trajectory, solution=result.solution, info=result.info,
                 )
     return TaskResult(result, deviations, worker_id())
 
@@ -226,7 +279,12 @@ def run_task(task: Task) -> TaskResult:
 # ---------------------------------------------------------------------- study
 @dataclass
 class StudySummary:
-    """What a run did."""
+    """What a run did.
+
+    ``n_evaluations``, ``n_new`` and ``n_failed`` count search evaluations
+    (in the file, stored by this run, failed in the file); the anchor solves
+    of the normalisation are counted apart (``n_anchors``, ``n_new_anchors``).
+    """
 
     path: Path
     n_evaluations: int
@@ -236,6 +294,8 @@ class StudySummary:
     best_fitness: float | None
     pareto_objective: list[int]
     wall_time: float
+    n_anchors: int = 0
+    n_new_anchors: int = 0
 
 
 class Study:
@@ -272,21 +332,11 @@ class Study:
         b = self.built
         if self.path.exists():
             store = StudyStore.open(self.path, "a")
-            stored_text = store.attrs.get("study_text", "")
             try:
-                from paretogait.config import parse_study
-
-                stored = parse_study(stored_text, source=str(self.path), base_dir=self.spec.base_dir)
-            except ParetogaitError:
+                self._check_same_study(store)
+            except StoreError:
                 store.close()
-                raise StoreError(f"{self.path}: the stored study file text cannot be parsed") from None
-            excl = {"executor", "storage"}
-            if _canonical(stored, exclude=excl) != _canonical(self.spec, exclude=excl):
-                store.close()
-                raise StoreError(
-                    f"{self.path} holds a different study than the one given (its study file "
-                    f"differs outside [executor]/[storage]); choose another --out"
-                )
+                raise
             return store
         return StudyStore.create(
             self.path,
@@ -296,7 +346,36 @@ class Study:
             metric_labels=b.metric_labels,
             plugins=b.plugins,
             problem_token=b.problem.token,
+            reference_sha256=b.reference_sha256,
         )
+
+    def _check_same_study(self, store: StudyStore) -> None:
+        """Refuse to resume ``store`` with another study (see docs/study_files.md)."""
+        from paretogait.config import parse_study
+
+        attrs = store.attrs
+        try:
+            stored = parse_study(attrs.get("study_text", ""), source=str(self.path),
+                                 base_dir=self.spec.base_dir)
+            stored_plugins = json.loads(attrs.get("plugins", "[]"))
+        except (ParetogaitError, ValueError):
+            raise StoreError(f"{self.path}: the stored study file text cannot be parsed") from None
+        mine = _study_identity(self.spec, self.built.plugins)
+        theirs = _study_identity(stored, stored_plugins)
+        if mine != theirs:
+            raise StoreError(
+                f"{self.path} holds a different study than the one given "
+                f"({_identity_difference(theirs, mine)}); choose another --out"
+            )
+        stored_sha = str(attrs.get("reference_sha256", ""))
+        if stored_sha and stored_sha != self.built.reference_sha256:
+            assert self.spec.reference is not None  # same sections, so a reference
+            ref = self.spec.resolve(self.spec.reference.path)
+            raise StoreError(
+                f"{self.path} was run against other reference data: {ref} has changed since "
+                f"(SHA-256 {self.built.reference_sha256[:12]}..., stored "
+                f"{stored_sha[:12]}...); restore that file or choose another --out"
+            )
 
     def _fitness(self, ev: Evaluation) -> np.ndarray:
         """The search's fitness of an evaluation (penalty for failures)."""
@@ -332,15 +411,14 @@ class Study:
                 )
                 done[weight_key(ev.w, ev.role)] = ev
             next_id = int(cols["eval_id"].max()) + 1 if len(cols["eval_id"]) else 0
-            n_new = 0
+            n_new = {"search": 0, "anchor": 0}
             reporter = _Reporter(progress, spec.study.name)
 
             def store_one(ev: Evaluation) -> None:
-                nonlocal n_new
                 store.append(ev, store_trajectory=spec.storage.trajectories)
                 ev.result.trajectory = None  # keep the runner's memory small
                 done[weight_key(ev.w, ev.role)] = ev
-                n_new += 1
+                n_new[ev.role] = n_new.get(ev.role, 0) + 1
                 reporter.stored(ev, store.n_committed)
                 if on_stored is not None:
                     on_stored(ev, store.n_committed)
@@ -453,7 +531,7 @@ class Study:
         A = np.array(F)
         return Normalization(utopia=A.min(axis=0), nadir=A.max(axis=0))
 
-    def _summary(self, stored: Any, n_new: int, wall: float) -> StudySummary:
+    def _summary(self, stored: Any, n_new: dict[str, int], wall: float) -> StudySummary:
         cols = stored.columns
         search_rows = stored.rows("search")
         failed = int(np.sum(cols["state"][search_rows] != "COMPLETE"))
@@ -464,8 +542,10 @@ class Study:
             if ok.any():
                 i = search_rows[ok][np.argmin(dev[ok])]
                 best_id, best_fit = int(cols["eval_id"][i]), float(np.nanmin(dev[ok]))
-        return StudySummary(self.path, len(search_rows), n_new, failed, best_id, best_fit,
-                            [int(x) for x in stored.pareto_objective], wall)
+        return StudySummary(self.path, len(search_rows), n_new.get("search", 0), failed, best_id,
+                            best_fit, [int(x) for x in stored.pareto_objective], wall,
+                            n_anchors=len(stored.rows("anchor")),
+                            n_new_anchors=n_new.get("anchor", 0))
 
 
 class _Reporter:

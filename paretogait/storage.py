@@ -9,10 +9,17 @@ kill lands in the middle of an append:
 1. ragged arrays (trajectories, cycle signals, warm-start solutions) are
    appended to their datasets, and their index rows written;
 2. the evaluation's row is written to every column of ``/evaluations``;
-3. the ``n_committed`` attributes are updated and the file flushed.
+3. the ``n_committed`` attributes are updated, ``/ragged_index``'s first and
+   ``/evaluations``' last, and the file flushed.
 
 Readers only look at the first ``n_committed`` rows; a writer that opens a
-file truncates whatever lies beyond them (a half-written append).
+file truncates whatever lies beyond them (a half-written append), and drops
+committed index rows of an evaluation that is not committed (a kill between
+the two ``n_committed`` updates), whose ``eval_id`` a later evaluation may
+reuse.
+
+Attributes written while a study runs (the ``labels`` and ``unit`` of a
+ragged dataset) are fixed-length strings, like the text columns.
 
 Layout: root attributes (``format``, ``schema_version``, versions, the study
 file text, plugins), ``/normalization``, ``/evaluations/<column>``,
@@ -23,6 +30,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import socket
 import time
 from collections.abc import Iterator, Sequence
@@ -86,6 +94,10 @@ _SCALAR_COLUMNS = {
     "distance": "f",
     "timestamp": "f",
 }
+#: ``SolveResult.info`` keys: stored as ragged arrays ``info/<key>``, so a key
+#: must be a plain name that fits the index's ``name`` column.
+_INFO_KEY = re.compile(r"^[A-Za-z0-9_.\-]{1,100}$")
+
 #: Vector columns: name -> width attribute.
 _VECTOR_COLUMNS = {"w": "n_obj", "F": "n_obj", "F_norm": "n_obj", "deviations": "n_dev"}
 
@@ -99,6 +111,9 @@ class StoredStudy:
     normalization: Normalization | None
     pareto_objective: np.ndarray
     pareto_deviation: np.ndarray
+    #: True when another process held the file open for writing (a running
+    #: study) and it was read without HDF5 file locking.
+    being_written: bool = False
 
     @property
     def n(self) -> int:
@@ -125,6 +140,56 @@ def _decode(arr: Any) -> np.ndarray:
     return a
 
 
+def _attr_text(value: Any) -> str:
+    return value.decode("utf-8", "replace") if isinstance(value, bytes) else str(value)
+
+
+def _set_fixed_text(attrs: Any, name: str, text: str) -> None:
+    """A fixed-length UTF-8 string attribute (no global heap: safe mid-run)."""
+    import h5py
+
+    raw = text.encode("utf-8")
+    attrs.create(name, data=np.bytes_(raw), dtype=h5py.string_dtype("utf-8", max(len(raw), 1)))
+
+
+def _is_lock_error(exc: OSError) -> bool:
+    return "lock" in str(exc).lower()
+
+
+def _open_h5(path: Path, mode: str) -> tuple[Any, bool]:
+    """Open ``path`` with h5py; returns ``(file, being_written)``.
+
+    A file that another process holds open for writing (a running study)
+    cannot be locked: for reading it is opened anyway without HDF5 file
+    locking (h5py >= 3.5), for appending the error says so.
+    """
+    h5py = _h5py()
+    try:
+        return h5py.File(path, mode), False
+    except OSError as exc:
+        if not _is_lock_error(exc):
+            raise StoreError(
+                f"{path} is not a paretogait study: not a readable HDF5 file ({exc})"
+            ) from None
+        if mode != "r":
+            raise StoreError(
+                f"{path} is being written by another process (is its study still running?); "
+                f"it can be continued once that process has ended"
+            ) from None
+    try:
+        return h5py.File(path, "r", locking=False), True
+    except TypeError:  # h5py < 3.5 has no locking argument
+        raise StoreError(
+            f"{path} is being written by another process (a running study); h5py "
+            f"{h5py.__version__} cannot read it meanwhile (h5py >= 3.5 can)"
+        ) from None
+    except OSError as exc:
+        raise StoreError(
+            f"{path} is being written by another process (a running study) and cannot be "
+            f"read now ({exc})"
+        ) from None
+
+
 class StudyStore:
     """Reader/writer of one study file.
 
@@ -133,16 +198,20 @@ class StudyStore:
     (the runner), ``mode="r"`` for reading.  Use as a context manager.
     """
 
-    def __init__(self, path: Path, h5: Any, mode: str) -> None:
+    def __init__(self, path: Path, h5: Any, mode: str, *, being_written: bool = False) -> None:
         self.path = path
         self.h5 = h5
         self.mode = mode
+        #: Opened read-only without file locking while another process writes it.
+        self.being_written = being_written
+        self._ids: tuple[int, set[int]] | None = None
 
     # ----------------------------------------------------------- open/create
     @classmethod
     def create(cls, path: str | Path, *, study_text: str, study_name: str,
                objective_names: Sequence[str], metric_labels: Sequence[str],
-               plugins: list[dict[str, Any]], problem_token: str) -> StudyStore:
+               plugins: list[dict[str, Any]], problem_token: str,
+               reference_sha256: str = "") -> StudyStore:
         h5py = _h5py()
         path = Path(path)
         if path.exists():
@@ -163,6 +232,7 @@ class StudyStore:
         a["objective_names"] = json.dumps(list(objective_names))
         a["metric_labels"] = json.dumps(list(metric_labels))
         a["plugins"] = json.dumps(plugins, default=str)
+        a["reference_sha256"] = reference_sha256
         n_obj, n_dev = len(objective_names), len(metric_labels)
         ev = h5.create_group("evaluations")
         ev.attrs["n_committed"] = 0
@@ -193,20 +263,16 @@ class StudyStore:
                 f"StudyStore.open mode must be 'r' or 'a'; got {mode!r} "
                 f"(use StudyStore.create for a new study)"
             )
-        h5py = _h5py()
         path = Path(path)
         if not path.exists():
             raise StoreError(f"study file not found: {path}")
-        try:
-            h5 = h5py.File(path, mode)
-        except OSError as exc:
-            raise StoreError(f"{path} is not a paretogait study: not a readable HDF5 file ({exc})") from None
+        h5, being_written = _open_h5(path, mode)
         try:
             check_header(path, h5)
         except StoreError:
             h5.close()
             raise
-        store = cls(path, h5, mode)
+        store = cls(path, h5, mode, being_written=being_written)
         if mode != "r":
             store._truncate_uncommitted()
         return store
@@ -260,6 +326,18 @@ class StudyStore:
         for name in ("eval_id", "start", "stop", "name"):
             if idx[name].shape[0] != m:
                 idx[name].resize(m, axis=0)
+        # index rows of an evaluation that was never committed (a kill between the
+        # two n_committed updates): its eval_id may be reused by a later evaluation
+        keep = np.isin(np.asarray(idx["eval_id"][:m]), np.asarray(ev["eval_id"][:n]))
+        if not keep.all():
+            rows = np.flatnonzero(keep)
+            for name in ("eval_id", "start", "stop", "name"):
+                kept = idx[name][:m][rows]
+                idx[name].resize(len(rows), axis=0)
+                if len(rows):
+                    idx[name][:] = kept
+            m = len(rows)
+            idx.attrs["n_committed"] = m
         names = _decode(idx["name"][:m])
         stops = np.asarray(idx["stop"][:m])
         for path in self._ragged_paths():
@@ -286,9 +364,9 @@ class StudyStore:
             ds = group.create_dataset(path, shape=(data.shape[0], 0), maxshape=(data.shape[0], None),
                                       dtype="f8", chunks=(data.shape[0], 4096))
             if labels is not None:
-                ds.attrs["labels"] = json.dumps(list(labels))
+                _set_fixed_text(ds.attrs, "labels", json.dumps(list(labels)))
             if unit is not None:
-                ds.attrs["unit"] = unit
+                _set_fixed_text(ds.attrs, "unit", unit)
         ds = group[path]
         if ds.shape[0] != data.shape[0]:
             raise StoreError(
@@ -304,6 +382,7 @@ class StudyStore:
         if self.mode == "r":
             raise StoreError(f"{self.path} is open read-only")
         result = ev.result
+        info = _check_info(result.info)
         index_rows: list[tuple[int, int, int, str]] = []
 
         def put(path: str, data: np.ndarray, labels: Sequence[str] | None = None,
@@ -322,6 +401,8 @@ class StudyStore:
                     put(f"cycle/{name}", arr, traj.labels.get(name), traj.units.get(name))
         for name, arr in result.solution.items():
             put(f"solution/{name}", np.asarray(arr, dtype=float).ravel()[None, :])
+        for key, value in info.items():
+            put(f"info/{key}", np.array([[value]]))
 
         idx = self.h5["ragged_index"]
         m = int(idx.attrs["n_committed"])
@@ -371,7 +452,8 @@ class StudyStore:
             ds = g[name]
             ds.resize(n + 1, axis=0)
             ds[n] = value
-        # commit: the attributes are the last thing written before the flush
+        # commit: the attributes are the last thing written before the flush, the
+        # evaluations' count last of all (see _truncate_uncommitted for a kill in between)
         if index_rows:
             idx.attrs["n_committed"] = m + len(index_rows)
         g.attrs["n_committed"] = n + 1
@@ -408,9 +490,18 @@ class StudyStore:
             normalization=self.read_normalization(),
             pareto_objective=np.asarray(p["objective"][:]),
             pareto_deviation=np.asarray(p["deviation"][:]),
+            being_written=self.being_written,
         )
 
+    def _committed_ids(self) -> set[int]:
+        n = self.n_committed
+        if self._ids is None or self._ids[0] != n:
+            self._ids = (n, set(self.read_columns(["eval_id"])["eval_id"].tolist()))
+        return self._ids[1]
+
     def _ragged_for(self, eval_id: int) -> Iterator[tuple[str, int, int]]:
+        if eval_id not in self._committed_ids():
+            return  # not a committed evaluation (its index rows, if any, are left over)
         idx = self.h5["ragged_index"]
         m = int(idx.attrs["n_committed"])
         ids = np.asarray(idx["eval_id"][:m])
@@ -428,9 +519,36 @@ class StudyStore:
                 out[path.split("/", 1)[1]] = np.asarray(self.h5["ragged"][path][0, a:b])
         return out
 
+    def read_info(self, eval_id: int) -> dict[str, float]:
+        """The ``SolveResult.info`` figures of an evaluation (``{}`` when it reported none)."""
+        out = {}
+        for path, a, _ in self._ragged_for(eval_id):
+            if path.startswith("info/"):
+                out[path.split("/", 1)[1]] = float(self.h5["ragged"][path][0, a])
+        return out
+
+    def read_info_table(self) -> dict[int, dict[str, float]]:
+        """``read_info`` of every committed evaluation that reported info, by ``eval_id``."""
+        idx = self.h5["ragged_index"]
+        m = int(idx.attrs["n_committed"])
+        committed = self._committed_ids()
+        names = _decode(idx["name"][:m])
+        ids = np.asarray(idx["eval_id"][:m])
+        starts = np.asarray(idx["start"][:m])
+        out: dict[int, dict[str, float]] = {}
+        ragged = self.h5["ragged"]
+        data = {p: np.asarray(ragged[p][0]) for p in set(names.tolist()) if p.startswith("info/")}
+        for r in range(m):
+            path = str(names[r])
+            if path in data and int(ids[r]) in committed:
+                key = path.split("/", 1)[1]
+                out.setdefault(int(ids[r]), {})[key] = float(data[path][starts[r]])
+        return out
+
     def read_trajectory(self, eval_id: int) -> Trajectory | None:
         """The stored trajectory of an evaluation, or ``None`` when none was stored."""
-        pieces = {p: (a, b) for p, a, b in self._ragged_for(eval_id)}
+        pieces = {p: (a, b) for p, a, b in self._ragged_for(eval_id)
+                  if p.startswith(("trajectory/", "cycle/"))}
         if "trajectory/time" not in pieces:
             return None
         ragged = self.h5["ragged"]
@@ -444,9 +562,9 @@ class StudyStore:
             group, name = path.split("/", 1)
             ds = ragged[path]
             if "labels" in ds.attrs:
-                labels[name] = tuple(json.loads(ds.attrs["labels"]))
+                labels[name] = tuple(json.loads(_attr_text(ds.attrs["labels"])))
             if "unit" in ds.attrs:
-                units[name] = str(ds.attrs["unit"])
+                units[name] = _attr_text(ds.attrs["unit"])
             if group == "trajectory" and name != "time":
                 signals[name] = get(path)
             elif group == "cycle" and name != "percent":
@@ -474,7 +592,26 @@ class StudyStore:
             F_norm=np.asarray(cols["F_norm"][row], dtype=float) if state == "COMPLETE" else None,
         )
         result.solution = self.read_solution(int(cols["eval_id"][row]))
+        result.info = self.read_info(int(cols["eval_id"][row]))
         return result
+
+
+def _check_info(info: Any) -> dict[str, float]:
+    """``SolveResult.info`` as stored, checked before anything is written."""
+    out: dict[str, float] = {}
+    for key, value in dict(info or {}).items():
+        if not isinstance(key, str) or not _INFO_KEY.match(key):
+            raise StoreError(
+                f"SolveResult.info key {key!r} cannot be stored: use 1 to 100 letters, digits, "
+                f"'_', '.' or '-'"
+            )
+        try:
+            out[key] = float(value)
+        except (TypeError, ValueError):
+            raise StoreError(
+                f"SolveResult.info[{key!r}] must be a number; got {value!r}"
+            ) from None
+    return out
 
 
 def check_header(path: Path, h5: Any) -> None:
@@ -511,17 +648,14 @@ def open_study(path: str | Path) -> StoredStudy:
 
 def read_study_text(path: str | Path) -> str:
     """The study-file text stored in a study (works across schema versions)."""
-    h5py = _h5py()
     path = Path(path)
     if not path.exists():
         raise StoreError(f"study file not found: {path}")
-    try:
-        with h5py.File(path, "r") as h5:
-            fmt = h5.attrs.get("format")
-            fmt = fmt.decode() if isinstance(fmt, bytes) else fmt
-            if fmt != FORMAT or "study_text" not in h5.attrs:
-                raise StoreError(f"{path} is an HDF5 file but not a paretogait study")
-            text = h5.attrs["study_text"]
-    except OSError as exc:
-        raise StoreError(f"{path} is not a paretogait study: not a readable HDF5 file ({exc})") from None
+    h5, _ = _open_h5(path, "r")
+    with h5:
+        fmt = h5.attrs.get("format")
+        fmt = fmt.decode() if isinstance(fmt, bytes) else fmt
+        if fmt != FORMAT or "study_text" not in h5.attrs:
+            raise StoreError(f"{path} is an HDF5 file but not a paretogait study")
+        text = h5.attrs["study_text"]
     return text.decode() if isinstance(text, bytes) else str(text)

@@ -54,7 +54,7 @@ def test_run_show_export(toy_two, tmp_path: Path) -> None:
     out = tmp_path / "s.h5"
     result = invoke("study", "run", toy_two(), "--out", out, "--quiet")
     assert result.exit_code == 0, result.output
-    assert "5 evaluations (7 new, 0 failed)" in result.output
+    assert "5 search evaluations (5 new, 0 failed) + 2 anchors (2 new)," in result.output
     result = invoke("study", "show", out)
     assert result.exit_code == 0
     assert "toy2" in result.output and "Pareto front (objectives): 5" in result.output
@@ -171,3 +171,87 @@ def test_export_needs_a_target(toy_two, tmp_path: Path) -> None:
     out = tmp_path / "s.h5"
     invoke("study", "run", toy_two(), "--out", out, "-q")
     assert_user_error(invoke("study", "export", out), "nothing to export")
+
+
+# ------------------------------------------------------------ study show/export
+def test_show_escapes_markup_so_nan_of_failed_rows_shows(toy_two, tmp_path: Path) -> None:
+    out = tmp_path / "s.h5"
+    path = toy_two(search='name = "lattice"\ndivisions = 2', solver_extra="max_iter = 0",
+                   extra='[normalization]\nkind = "none"\n')
+    assert invoke("study", "run", path, "--out", out, "-q").exit_code == 0
+    result = invoke("study", "show", out)
+    assert result.exit_code == 0, result.output
+    assert "FAIL" in result.output
+    assert "[nan, nan]" in result.output  # the F of a failed row (not eaten as a rich tag)
+
+
+def test_show_and_export_a_study_another_process_writes(toy_two, tmp_path: Path,
+                                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    import subprocess
+    import sys
+
+    out = tmp_path / "s.h5"
+    assert invoke("study", "run", toy_two(), "--out", out, "-q").exit_code == 0
+    monkeypatch.delenv("HDF5_USE_FILE_LOCKING", raising=False)
+    hold = ("import sys, time, h5py\nf = h5py.File(sys.argv[1], 'a')\nprint('open', flush=True)\n"
+            "time.sleep(120)\n")
+    proc = subprocess.Popen([sys.executable, "-c", hold, str(out)], stdout=subprocess.PIPE,
+                            text=True)
+    try:
+        assert proc.stdout is not None and proc.stdout.readline().strip() == "open"
+        result = invoke("study", "show", out)
+        assert result.exit_code == 0, result.output
+        assert "is being written by another process" in result.stderr
+        assert "not a readable HDF5 file" not in result.output
+        assert "Pareto front (objectives): 5" in result.stdout
+        result = invoke("study", "export", out, "--csv", tmp_path / "csv")
+        assert result.exit_code == 0, result.output
+        assert len(list(csv.DictReader((tmp_path / "csv" / "evaluations.csv").open()))) == 7
+        assert_user_error(invoke("study", "run", toy_two(), "--out", out, "--resume"),
+                          "is being written by another process")
+    finally:
+        proc.kill()
+        proc.wait()
+
+
+def test_export_csv_has_info_columns(tmp_path: Path) -> None:
+    import numpy as np
+
+    from paretogait.records import Evaluation, SolveResult
+    from paretogait.storage import StudyStore
+
+    out = tmp_path / "s.h5"
+    infos = [{"stance_fraction": 0.6, "max_penetration": 1e-4}, {},
+             {"peak_vertical_grf_bw": 1.25, "stance_fraction": 0.58}]
+    with StudyStore.create(out, study_text="", study_name="x", objective_names=["a", "b"],
+                           metric_labels=[], plugins=[], problem_token="t") as store:
+        for k, info in enumerate(infos):
+            store.append(Evaluation(k, np.array([0.5, 0.5]), deviations=np.array([]),
+                                    result=SolveResult("COMPLETE", np.array([1.0, k]), info=info)))
+    result = invoke("study", "export", out, "--csv", tmp_path / "csv")
+    assert result.exit_code == 0, result.output
+    with (tmp_path / "csv" / "evaluations.csv").open() as fh:
+        reader = csv.DictReader(fh)
+        rows = list(reader)
+        header = reader.fieldnames
+    assert header[-3:] == ["info_max_penetration", "info_peak_vertical_grf_bw",
+                           "info_stance_fraction"]
+    assert [r["info_stance_fraction"] for r in rows] == ["0.6", "", "0.58"]
+    assert [r["info_max_penetration"] for r in rows] == ["0.0001", "", ""]
+    assert [r["info_peak_vertical_grf_bw"] for r in rows] == ["", "", "1.25"]
+
+
+# --------------------------------------------------- errors name the study file
+@pytest.mark.parametrize("search,fragment", [
+    ('name = "lattice"\ndivisons = 3', "search.divisons: unknown setting of plugin 'lattice'"),
+    ('name = "lattice"\ndivisions = "four"', "search.divisions: Input should be a valid integer"),
+    ('name = "latice"', "search.name: unknown search plugin 'latice'"),
+    ('name = "lattice"\ndivisions = 0', "search: plugin 'lattice' rejected its settings"),
+    ('name = "fixed"\nweights = [[0.5, 0.6]]', "search.weights[0]"),
+])
+def test_plugin_errors_start_with_the_study_file(toy_two, tmp_path: Path, search: str,
+                                                 fragment: str) -> None:
+    path = toy_two(search=search)
+    result = invoke("study", "run", path, "--out", tmp_path / "s.h5")
+    assert_user_error(result, fragment)
+    assert result.stderr.startswith(f"error: {path}: {fragment}"), result.stderr

@@ -66,7 +66,12 @@ def test_parse_quickstart() -> None:
     assert spec.solver.name == "toy_analytic"
     assert (spec.search.name, spec.search.params) == ("lattice", {"divisions": 6})
     assert (spec.executor.kind, spec.executor.workers, spec.executor.address) == ("process", 2, None)
-    assert spec.reference is None
+    assert spec.reference is not None  # the twin experiment (data/references/toy_twin.csv)
+    assert spec.reference.path == "{data}/references/toy_twin.csv"
+    assert [(m.name, m.label, m.params) for m in spec.reference.metrics] == [
+        ("rms_sd", "dev_curve", {"quantities": ["toy_x0", "toy_x1"]})
+    ]
+    assert spec.resolve(spec.reference.path).is_file()
     assert spec.normalization.kind == "anchors"
     assert spec.storage.path is None and spec.storage.trajectories is True
     assert spec.source_text == QUICKSTART.read_text(encoding="utf-8")

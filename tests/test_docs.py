@@ -322,7 +322,7 @@ def test_other_groups_are_documented(quickstart_h5: Path) -> None:
         for name in f["pareto"]:
             assert f"`/pareto/{name}`" in pareto, name
         groups = set(f["ragged"])
-        assert groups == {"trajectory", "cycle", "solution"}
+        assert groups == {"trajectory", "cycle", "solution", "info"}
         for group in groups:
             assert f"`/ragged/{group}/" in doc, group
         for fixed in ("trajectory/time", "cycle/percent"):

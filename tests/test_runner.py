@@ -173,3 +173,102 @@ def test_stored_trajectory_round_trips(toy_two, tmp_path: Path) -> None:
     np.testing.assert_allclose(traj.signals["x"][:, 0], x)
     np.testing.assert_allclose(traj.cycle["curve"][0], x[0] * np.sin(2 * np.pi * traj.percent / 100))
     np.testing.assert_allclose(x, [0.5, 0.0], atol=1e-6)
+
+
+# ------------------------------------------------------------ resume identity
+def test_resume_accepts_a_default_written_out(toy_two, tmp_path: Path, write_study) -> None:
+    """Plugin settings are compared as validated: `batch_size = 0` is lattice's default."""
+    log = tmp_path / "solves.log"
+    out = tmp_path / "s.h5"
+    Study.from_file(toy_two(solver_extra=f'log_path = "{log}"'), out=out).run(progress=False)
+    n_first = len(log.read_text().splitlines())
+    explicit = toy_two(search='name = "lattice"\ndivisions = 4\nbatch_size = 0',
+                       solver_extra=f'log_path = "{log}"\nmax_iter = 200')
+    summary = Study.from_file(explicit, out=out, resume=True).run(progress=False)
+    assert summary.n_new == 0 and summary.n_new_anchors == 0
+    assert len(log.read_text().splitlines()) == n_first
+
+
+def test_resume_refusal_names_the_difference(toy_two, tmp_path: Path) -> None:
+    out = tmp_path / "s.h5"
+    Study.from_file(toy_two(), out=out).run(progress=False)
+    other = toy_two(search='name = "lattice"\ndivisions = 5')
+    with pytest.raises(StoreError, match=r"different study than the one given \(searches plugin "
+                                         r"'lattice': divisions = 4 in the file, 5 now\)"):
+        Study.from_file(other, out=out, resume=True).run(progress=False)
+    seed = toy_two().read_text().replace("seed = 3", "seed = 4")
+    (tmp_path / "seed.toml").write_text(seed)
+    with pytest.raises(StoreError, match=r"\(\[study\] differs\)"):
+        Study.from_file(tmp_path / "seed.toml", out=out, resume=True).run(progress=False)
+
+
+def _twin_study(toy_two, tmp_path: Path) -> tuple[Path, Path]:
+    from paretogait.testing.toy import ToyPointModel
+
+    percent = np.linspace(0, 100, 11)
+    curve = ToyPointModel(dim=2).curve(np.array([0.25, 0.0]), percent)
+    lines = ["quantity,unit,percent_gait_cycle,mean,sd"]
+    for k in range(2):
+        lines += [f"toy_x{k},1,{p:g},{curve[k, i]:.12g},0.1" for i, p in enumerate(percent)]
+    ref = tmp_path / "twin.csv"
+    ref.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    path = toy_two(
+        search='name = "fixed"\nweights = [[0.25, 0.75], [0.5, 0.5]]',
+        extra=f'[reference]\npath = "{ref}"\n[[reference.metrics]]\nname = "rms_sd"\n'
+        f'quantities = ["toy_x0", "toy_x1"]\n',
+    )
+    return path, ref
+
+
+def test_resume_refuses_a_changed_reference_file(toy_two, tmp_path: Path) -> None:
+    import hashlib
+
+    import h5py
+
+    path, ref = _twin_study(toy_two, tmp_path)
+    out = tmp_path / "s.h5"
+    Study.from_file(path, out=out).run(progress=False)
+    with h5py.File(out, "r") as f:
+        assert f.attrs["reference_sha256"] == hashlib.sha256(ref.read_bytes()).hexdigest()
+    # the same bytes: resumes
+    assert Study.from_file(path, out=out, resume=True).run(progress=False).n_new == 0
+    ref.write_text(ref.read_text().replace(",0.1\n", ",0.2\n"), encoding="utf-8")
+    with pytest.raises(StoreError, match=r"was run against other reference data: .*twin\.csv "
+                                         r"has changed since"):
+        Study.from_file(path, out=out, resume=True).run(progress=False)
+    assert open_study(out).n == 2 + 2  # untouched
+
+
+def test_no_reference_stores_an_empty_digest(toy_two, tmp_path: Path) -> None:
+    import h5py
+
+    Study.from_file(toy_two(), out=tmp_path / "s.h5").run(progress=False)
+    with h5py.File(tmp_path / "s.h5", "r") as f:
+        assert f.attrs["reference_sha256"] == ""
+
+
+# ------------------------------------------------------------------- summary
+def test_summary_counts_search_and_anchor_evaluations_apart(toy_two, tmp_path: Path) -> None:
+    out = tmp_path / "s.h5"
+    summary = Study.from_file(toy_two(), out=out).run(progress=False)
+    assert (summary.n_evaluations, summary.n_new, summary.n_failed) == (5, 5, 0)
+    assert (summary.n_anchors, summary.n_new_anchors) == (2, 2)
+    again = Study.from_file(toy_two(), out=out, resume=True).run(progress=False)
+    assert (again.n_evaluations, again.n_new, again.n_anchors, again.n_new_anchors) == (5, 0, 2, 0)
+
+
+# ---------------------------------------------------------------------- info
+def test_solver_info_is_stored_for_every_evaluation(toy_two, tmp_path: Path) -> None:
+    from paretogait.storage import StudyStore
+
+    out = tmp_path / "s.h5"
+    Study.from_file(toy_two(), out=out).run(progress=False)
+    with StudyStore.open(out) as store:
+        cols = store.read_columns()
+        table = store.read_info_table()
+        for row, eval_id in enumerate(cols["eval_id"]):
+            x = store.read_solution(int(eval_id))["x"]
+            info = store.read_info(int(eval_id))
+            assert info == {"x_norm": pytest.approx(float(np.linalg.norm(x)))}
+            assert table[int(eval_id)] == info
+            assert store.read_result(row, cols).info == info

@@ -582,3 +582,169 @@ def test_read_study_text_errors(tmp_path: Path) -> None:
         h5.attrs["format"] = FORMAT  # right format, but no study text
     with pytest.raises(StoreError, match="is an HDF5 file but not a paretogait study"):
         read_study_text(other)
+
+
+# ------------------------------------------------- kill between the commits
+def test_kill_between_the_two_commits_leaves_no_orphan_index_rows(tmp_path: Path) -> None:
+    """A kill after /ragged_index's n_committed and before /evaluations': the index rows
+    of the uncommitted evaluation must not be taken for a later evaluation's data."""
+    path = tmp_path / "s.h5"
+    evs = fill(path)
+    orphan = evaluations()[0]
+    orphan.eval_id = 10  # the next id; a resumed runner hands it out again
+    orphan.result.trajectory.signals["extra"] = np.ones((1, 6))  # type: ignore[union-attr]
+    with StudyStore.open(path, "a") as store:
+        store.append(orphan)
+    with h5py.File(path, "a") as h5:  # undo only the last commit step
+        h5["evaluations"].attrs["n_committed"] = len(evs)
+    with StudyStore.open(path, "r") as store:  # readers ignore the orphan rows already
+        assert store.read_trajectory(10) is None and store.read_solution(10) == {}
+    reuse = Evaluation(eval_id=10, w=np.array([0.5, 0.5]), deviations=np.array([1.0, 1.0]),
+                       result=SolveResult(state="COMPLETE", F=np.array([1.0, 1.0]),
+                                          solution={"Y": np.array([3.0])}))
+    with StudyStore.open(path, "a") as store:
+        store.append(reuse)
+    with StudyStore.open(path, "r") as store:
+        assert store.read_trajectory(10) is None
+        assert store.read_solution(10) == {"Y": np.array([3.0])}
+        assert store.read_info(10) == {}
+        assert_trajectory_equal(store.read_trajectory(7), evs[0].result.trajectory)
+    with h5py.File(path, "r") as h5:
+        idx = h5["ragged_index"]
+        assert idx["eval_id"].shape[0] == idx.attrs["n_committed"]
+        assert list(idx["eval_id"][:]).count(10) == 1  # only solution/Y
+        # the orphan's ragged columns are gone too
+        assert h5["ragged/trajectory/q"].shape[1] == 6 + 3
+        assert h5["ragged/trajectory/extra"].shape[1] == 0
+
+
+def test_ragged_attributes_are_fixed_length_strings(tmp_path: Path) -> None:
+    """labels/unit are written mid-run: no variable-length strings (global heap)."""
+    path = tmp_path / "s.h5"
+    evs = fill(path)
+    seen = 0
+    with h5py.File(path, "r") as h5:
+        for name in ("trajectory/q", "trajectory/time", "cycle/curve", "cycle/percent"):
+            ds = h5["ragged"][name]
+            for attr in ("labels", "unit"):
+                if attr in ds.attrs:
+                    info = h5py.check_string_dtype(ds.attrs.get_id(attr).dtype)
+                    assert info is not None and info.length is not None, (name, attr)
+                    assert info.encoding == "utf-8"
+                    seen += 1
+    assert seen == 6  # q: labels, unit; time: unit; curve: labels, unit; percent: unit
+    with StudyStore.open(path) as store:  # and they read back as text
+        assert_trajectory_equal(store.read_trajectory(7), evs[0].result.trajectory)
+
+
+def test_non_ascii_labels_and_empty_unit_round_trip(tmp_path: Path) -> None:
+    path = tmp_path / "s.h5"
+    ev = evaluations()[3]
+    assert ev.result.trajectory is not None
+    ev.result.trajectory.labels["q"] = ("hanche", "genou é")
+    ev.result.trajectory.units["a"] = ""
+    with make_store(path) as store:
+        store.append(ev)
+    with StudyStore.open(path) as store:
+        traj = store.read_trajectory(ev.eval_id)
+    assert traj is not None
+    assert traj.labels["q"] == ("hanche", "genou é") and traj.units["a"] == ""
+
+
+# ---------------------------------------------------------------------- info
+def test_info_round_trip(tmp_path: Path) -> None:
+    path = tmp_path / "s.h5"
+    evs = evaluations()
+    evs[0].result.info = {"stance_fraction": 0.6, "max_penetration": 1.25e-4,
+                          "peak_vertical_grf_bw": 1.2}
+    evs[2].result.info = {"stance_fraction": float("nan")}  # a failed solve may report too
+    evs[3].result.info = {"peak_vertical_grf_bw": 1}  # an int is stored as a float
+    with make_store(path) as store:
+        for ev in evs:
+            store.append(ev)
+    with StudyStore.open(path) as store:
+        assert store.read_info(7) == evs[0].result.info
+        got = store.read_info(9)
+        assert list(got) == ["stance_fraction"] and np.isnan(got["stance_fraction"])
+        assert store.read_info(3) == {"peak_vertical_grf_bw": 1.0}
+        assert store.read_info(2) == {} and store.read_info(4) == {} and store.read_info(555) == {}
+        table = store.read_info_table()
+        assert sorted(table) == [3, 7, 9] and table[7] == evs[0].result.info
+        cols = store.read_columns()
+        assert store.read_result(0, cols).info == evs[0].result.info
+        # info pieces are not trajectory signals
+        assert_trajectory_equal(store.read_trajectory(7), evs[0].result.trajectory)
+
+
+@pytest.mark.parametrize("info,msg", [({"a/b": 1.0}, "key 'a/b' cannot be stored"),
+                                      ({"": 1.0}, "key '' cannot be stored"),
+                                      ({"ok": "high"}, r"info\['ok'\] must be a number")])
+def test_bad_info_is_refused_before_anything_is_written(tmp_path: Path, info, msg) -> None:
+    path = tmp_path / "s.h5"
+    evs = evaluations()
+    with make_store(path) as store:
+        store.append(evs[0])
+        before = _shapes_of(store)
+        evs[3].result.info = info
+        with pytest.raises(StoreError, match=msg):
+            store.append(evs[3])
+        assert _shapes_of(store) == before
+        assert store.n_committed == 1
+
+
+def _shapes_of(store: StudyStore) -> dict[str, tuple[int, ...]]:
+    out: dict[str, tuple[int, ...]] = {}
+    store.h5.visititems(lambda n, o: out.__setitem__(n, o.shape) if hasattr(o, "shape") else None)
+    return out
+
+
+# ------------------------------------------------ a study being written
+_HOLD = """
+import sys, time
+import h5py
+f = h5py.File(sys.argv[1], "a")
+print("open", flush=True)
+time.sleep(120)
+"""
+
+
+@pytest.fixture
+def held_open(monkeypatch: pytest.MonkeyPatch):
+    """Hold a file open for writing in another process (as a running study does)."""
+    import subprocess
+    import sys
+
+    monkeypatch.delenv("HDF5_USE_FILE_LOCKING", raising=False)
+    procs = []
+
+    def _hold(path: Path) -> None:
+        proc = subprocess.Popen([sys.executable, "-c", _HOLD, str(path)], stdout=subprocess.PIPE,
+                                text=True)
+        procs.append(proc)
+        assert proc.stdout is not None and proc.stdout.readline().strip() == "open"
+
+    yield _hold
+    for proc in procs:
+        proc.kill()
+        proc.wait()
+
+
+def test_reading_a_study_another_process_writes(tmp_path: Path, held_open) -> None:
+    path = tmp_path / "s.h5"
+    evs = fill(path)
+    held_open(path)
+    with pytest.raises(OSError, match="lock"):  # what h5py does on its own
+        h5py.File(path, "r")
+    stored = open_study(path)
+    assert stored.being_written and stored.n == len(evs)
+    assert_columns_equal(stored.columns, evs)
+    assert read_study_text(path) == STUDY_TEXT
+    with pytest.raises(StoreError, match=r"is being written by another process \(is its study "
+                                         r"still running\?\)"):
+        StudyStore.open(path, "a")
+
+
+def test_a_study_nobody_writes_is_not_marked_being_written(tmp_path: Path) -> None:
+    path = tmp_path / "s.h5"
+    fill(path)
+    assert not open_study(path).being_written

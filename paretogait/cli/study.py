@@ -28,9 +28,11 @@ def run(
     with user_errors():
         study = Study.from_file(study_file, out=out, resume=resume)
         summary = study.run(progress=False if quiet else None)
+    anchors = (f" + {summary.n_anchors} anchors ({summary.n_new_anchors} new)"
+               if summary.n_anchors else "")
     typer.echo(
-        f"{summary.path}: {summary.n_evaluations} evaluations ({summary.n_new} new, "
-        f"{summary.n_failed} failed), Pareto front of {len(summary.pareto_objective)}, "
+        f"{summary.path}: {summary.n_evaluations} search evaluations ({summary.n_new} new, "
+        f"{summary.n_failed} failed){anchors}, Pareto front of {len(summary.pareto_objective)}, "
         f"{summary.wall_time:.1f} s"
     )
     if summary.best_eval_id is not None:
@@ -38,7 +40,15 @@ def run(
 
 
 def _fmt(v: np.ndarray) -> str:
-    return "[" + ", ".join("nan" if not np.isfinite(x) else f"{x:.4g}" for x in v) + "]"
+    """A vector as ``[a, b]``, already escaped for rich markup (``[nan, nan]`` is a tag else)."""
+    from rich.markup import escape
+
+    return escape("[" + ", ".join("nan" if not np.isfinite(x) else f"{x:.4g}" for x in v) + "]")
+
+
+def _being_written_note(study: Path) -> str:
+    return (f"note: {study} is being written by another process (a running study); "
+            f"read without file locking, it shows the evaluations committed so far")
 
 
 @app.command("show")
@@ -48,18 +58,22 @@ def show(
 ) -> None:
     """Table of evaluations, the best evaluation and the Pareto front."""
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
     from paretogait.storage import open_study
 
     with user_errors():
         st = open_study(study)
+    if st.being_written:
+        typer.echo(_being_written_note(study), err=True)
     cols = st.columns
     console = Console(width=200)
     a = st.attrs
-    console.print(f"[bold]{a['study_name']}[/bold]  {study}  schema {a['schema_version']}, "
-                  f"paretogait {a['paretogait_version']}, {st.n} rows")
-    console.print(f"objectives: {', '.join(st.objective_names)}")
+    console.print(f"[bold]{escape(str(a['study_name']))}[/bold]  {escape(str(study))}  "
+                  f"schema {a['schema_version']}, paretogait {a['paretogait_version']}, "
+                  f"{st.n} rows")
+    console.print(f"objectives: {escape(', '.join(st.objective_names))}")
     if st.normalization is not None:
         console.print(f"normalisation: utopia {_fmt(st.normalization.utopia)} "
                       f"nadir {_fmt(st.normalization.nadir)}")
@@ -67,10 +81,11 @@ def show(
     for c in ("id", "role", "state", "w", "F", "deviations", "iter", "wall [s]", "status"):
         table.add_column(c)
     for i in range(min(st.n, limit)):
-        table.add_row(str(cols["eval_id"][i]), str(cols["role"][i]), str(cols["state"][i]),
-                      _fmt(cols["w"][i]), _fmt(cols["F"][i]), _fmt(cols["deviations"][i]),
-                      str(cols["iterations"][i]), f"{cols['wall_time'][i]:.3f}",
-                      str(cols["status"][i] or cols["message"][i])[:40])
+        table.add_row(str(cols["eval_id"][i]), escape(str(cols["role"][i])),
+                      escape(str(cols["state"][i])), _fmt(cols["w"][i]), _fmt(cols["F"][i]),
+                      _fmt(cols["deviations"][i]), str(cols["iterations"][i]),
+                      f"{cols['wall_time'][i]:.3f}",
+                      escape(str(cols["status"][i] or cols["message"][i])[:40]))
     console.print(table)
     if st.n > limit:
         console.print(f"... {st.n - limit} more rows (--limit)")
@@ -82,7 +97,8 @@ def show(
             i = search[int(np.nanargmin(np.where(np.isfinite(total), total, np.nan)))]
             console.print(f"best: evaluation {cols['eval_id'][i]} w={_fmt(cols['w'][i])} "
                           f"deviation {np.nansum(cols['deviations'][i]):.4g} "
-                          f"({', '.join(st.metric_labels)} = {_fmt(cols['deviations'][i])})")
+                          f"({escape(', '.join(st.metric_labels))} = "
+                          f"{_fmt(cols['deviations'][i])})")
     console.print(f"Pareto front (objectives): {len(st.pareto_objective)} evaluations: "
                   f"{', '.join(str(x) for x in st.pareto_objective[:40])}"
                   + (" ..." if len(st.pareto_objective) > 40 else ""))
@@ -98,7 +114,7 @@ def export(
 ) -> None:
     """Export a study's evaluation table and Pareto front as CSV, or its study file."""
     from paretogait.errors import InputError
-    from paretogait.storage import open_study, read_study_text
+    from paretogait.storage import StudyStore, read_study_text
 
     with user_errors():
         if csv_dir is None and toml is None:
@@ -111,23 +127,31 @@ def export(
             typer.echo(f"wrote {toml}")
         if csv_dir is None:
             return
-        st = open_study(study)
+        with StudyStore.open(study, "r") as store:
+            st = store.read()
+            info = store.read_info_table()
         csv_dir.mkdir(parents=True, exist_ok=True)
+    if st.being_written:
+        typer.echo(_being_written_note(study), err=True)
     cols = st.columns
+    info_keys = sorted({k for figures in info.values() for k in figures})
     header = ["eval_id", "role", "state"]
     header += [f"w_{n}" for n in st.objective_names] + [f"F_{n}" for n in st.objective_names]
     header += [f"Fnorm_{n}" for n in st.objective_names] + [f"dev_{m}" for m in st.metric_labels]
     header += ["status", "message", "iterations", "wall_time", "worker", "seed", "distance"]
+    header += [f"info_{k}" for k in info_keys]
     path = csv_dir / "evaluations.csv"
     with path.open("w", newline="", encoding="utf-8") as fh:
         wr = csv.writer(fh)
         wr.writerow(header)
         for i in range(st.n):
+            figures = info.get(int(cols["eval_id"][i]), {})
             wr.writerow(
                 [cols["eval_id"][i], cols["role"][i], cols["state"][i], *cols["w"][i],
                  *cols["F"][i], *cols["F_norm"][i], *cols["deviations"][i], cols["status"][i],
                  cols["message"][i], cols["iterations"][i], cols["wall_time"][i],
-                 cols["worker"][i], cols["seed"][i], cols["distance"][i]]
+                 cols["worker"][i], cols["seed"][i], cols["distance"][i],
+                 *[figures.get(k, "") for k in info_keys]]
             )
     with (csv_dir / "pareto.csv").open("w", newline="", encoding="utf-8") as fh:
         wr = csv.writer(fh)

@@ -7,6 +7,15 @@ from paretogait.testing.toy import (
     ToyDistance,
     ToyPointModel,
     chebyshev_two_anchor,
+    twin_point,
+    twin_reference,
 )
 
-__all__ = ["ToyAnalyticSolver", "ToyDistance", "ToyPointModel", "chebyshev_two_anchor"]
+__all__ = [
+    "ToyAnalyticSolver",
+    "ToyDistance",
+    "ToyPointModel",
+    "chebyshev_two_anchor",
+    "twin_point",
+    "twin_reference",
+]

@@ -12,20 +12,28 @@ CasADi, exactly as a collocation solver would (weights and normalisation are
 NLP parameters, so the NLP is built once per worker).  Its trajectory carries
 a cycle signal ``curve`` (``x_k * sin(2 pi p / 100 + k)`` over percent ``p``)
 so that deviation metrics and reference files can be exercised on it
-(quantities ``toy_x0``, ``toy_x1``...).
+(quantities ``toy_x0``, ``toy_x1``...), and one ``info`` figure, ``x_norm``
+(``||x||``), so that solver figures are exercised too.
+
+:func:`twin_reference` writes a twin-experiment reference: the ``curve``
+the toy predicts at known weights, as a tidy CSV with a constant SD.  The
+quick-start study's ``data/references/toy_twin.csv`` is one (see
+``data/references/README.md``).
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
 from paretogait.cache import worker_cache
+from paretogait.errors import InputError
 from paretogait.interfaces import (
     Model,
+    Normalization,
     Objective,
     Problem,
     ReferenceMap,
@@ -34,7 +42,14 @@ from paretogait.interfaces import (
 )
 from paretogait.records import SolveResult, Trajectory
 
-__all__ = ["ToyPointModel", "ToyDistance", "ToyAnalyticSolver", "chebyshev_two_anchor"]
+__all__ = [
+    "ToyPointModel",
+    "ToyDistance",
+    "ToyAnalyticSolver",
+    "chebyshev_two_anchor",
+    "twin_point",
+    "twin_reference",
+]
 
 
 class ToyPointModel(Model):
@@ -187,7 +202,8 @@ class ToyAnalyticSolver(Solver):
             cycle={"curve": model.curve(x, percent)},
         )
         return SolveResult(state="COMPLETE", F=F, status=status, message="", iterations=iters,
-                           trajectory=traj, solution={"x": x})
+                           trajectory=traj, solution={"x": x},
+                           info={"x_norm": float(np.linalg.norm(x))})
 
 
 def chebyshev_two_anchor(w: np.ndarray) -> np.ndarray:
@@ -195,3 +211,76 @@ def chebyshev_two_anchor(w: np.ndarray) -> np.ndarray:
     w1, w2 = float(w[0]), float(w[1])
     s = np.sqrt(w2) / (np.sqrt(w1) + np.sqrt(w2))
     return np.array([s**2, (1 - s) ** 2])
+
+
+def twin_point(w: Sequence[float], anchors: Sequence[Sequence[float]], *,
+               scalarization: str = "chebyshev") -> np.ndarray:
+    """The toy's solution at weights ``w``, as a study with these anchors finds it.
+
+    Objective ``i`` is ``toy_distance`` to ``anchors[i]``; the normalisation
+    is the study default (``kind = "anchors"``), which for this problem is
+    known in closed form: the weighted-sum solve at ``w = e_i`` is the anchor
+    itself, so ``A[i, j] = ||a_i - a_j||^2``, utopia ``min_i A[i, j]``, nadir
+    ``max_i A[i, j]``.  The scalarised problem is then solved with
+    ``toy_analytic`` from ``x = 0`` (no warm start), as in a study.
+
+    >>> twin_point([0.5, 0.5], [[0.0, 0.0], [1.0, 0.0]]).round(6).tolist()
+    [0.5, 0.0]
+    """
+    from paretogait import registry
+
+    a = np.asarray(anchors, dtype=float)
+    if a.ndim != 2 or len(a) < 1:
+        raise InputError(f"anchors must be a list of points; got {anchors!r}")
+    n_obj, dim = a.shape
+    A = ((a[:, None, :] - a[None, :, :]) ** 2).sum(axis=2)
+    model = ToyPointModel(dim=dim)
+    model.plugin_name = "toy_point"
+    objectives = []
+    for anchor in a:
+        obj = ToyDistance(anchor=anchor.tolist())
+        obj.plugin_name = "toy_distance"
+        objectives.append(obj)
+    scal = registry.create("scalarizations", scalarization, {}, where="scalarization")
+    problem = Problem(model=model, objectives=objectives, scalarization=scal,
+                      normalization=Normalization(A.min(axis=0), A.max(axis=0)),
+                      token=f"twin:{scalarization}:{a.tolist()!r}")
+    result = ToyAnalyticSolver().solve(problem, np.asarray(w, dtype=float))
+    if result.state != "COMPLETE":
+        raise InputError(f"the toy solve at w = {list(w)} failed: {result.message}")
+    return np.asarray(result.solution["x"], dtype=float)
+
+
+def twin_reference(w: Sequence[float], anchors: Sequence[Sequence[float]], *,
+                   sd: float = 0.1, percent: Sequence[float] | None = None,
+                   scalarization: str = "chebyshev", digits: int = 9) -> str:
+    """A twin-experiment reference: the toy's ``curve`` predicted at weights ``w``.
+
+    Returns the text of a tidy CSV (``quantity,unit,percent_gait_cycle,mean,sd``)
+    with one quantity ``toy_x<k>`` per coordinate of the point
+    (:func:`twin_point`), on ``percent`` (default 0, 1, ..., 100), with the
+    constant SD ``sd``.  Means are written with ``digits`` significant digits,
+    so that the text does not depend on the last bits of the solve.  A study
+    with these anchors and ``rms_sd`` over the ``toy_x<k>`` quantities has
+    its smallest deviation (about 0) at ``w``.
+
+    >>> text = twin_reference([0.5, 0.5], [[0.0, 0.0], [1.0, 0.0]], percent=[0, 25])
+    >>> print(text, end="")
+    quantity,unit,percent_gait_cycle,mean,sd
+    toy_x0,1,0,0,0.1
+    toy_x0,1,25,0.5,0.1
+    toy_x1,1,0,0,0.1
+    toy_x1,1,25,0,0.1
+    """
+    if not sd > 0:
+        raise InputError(f"The 'sd' parameter of twin_reference must be > 0; got {sd}")
+    x = twin_point(w, anchors, scalarization=scalarization)
+    p = np.linspace(0.0, 100.0, 101) if percent is None else np.asarray(percent, dtype=float)
+    model = ToyPointModel(dim=x.size)
+    curve = model.curve(x, p)
+    lines = ["quantity,unit,percent_gait_cycle,mean,sd"]
+    for k, label in enumerate(model.labels()):
+        for i, pc in enumerate(p):
+            mean = float(f"{curve[k, i]:.{digits}g}") + 0.0  # -0 -> 0
+            lines.append(f"toy_{label},1,{pc:g},{mean:.{digits}g},{sd:g}")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,253 @@
+"""The ``collocation`` lower-level solver: predictive gait by direct collocation.
+
+Seed 000, section II.A: a symmetric half gait cycle at a prescribed average
+speed, free duration, implicit skeleton dynamics (Falisse et al. 2019), the
+objectives of the study normalised and divided by the distance travelled,
+combined by the study's scalarisation (weighted Chebyshev by default), solved
+by IPOPT through CasADi with exact second derivatives.  See
+``transcription.py`` for the NLP and ``cycle.py`` for the record.
+
+The NLP is built once per worker process and study (weights and
+normalisation are NLP parameters); a warm start from the nearest evaluated
+weights reuses its primal and dual solution.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Literal
+
+import numpy as np
+
+from paretogait.cache import worker_cache
+from paretogait.errors import InputError
+from paretogait.interfaces import Problem, Solver
+from paretogait.records import SolveResult
+
+from .guess import GUESSES, initial_guess
+from .transcription import SCHEMES, Transcription, build_transcription, node_functions
+
+__all__ = ["Collocation"]
+
+_SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+class Collocation(Solver):
+    """Direct-collocation predictive gait (CasADi + IPOPT).
+
+    Settings:
+
+    * ``speed`` (m/s, > 0): prescribed average forward speed.
+    * ``mesh_intervals``: mesh intervals of the half cycle (Falisse: 50).
+    * ``scheme``: ``"trapezoidal"`` (default) or ``"hermite_simpson"``.
+    * ``duration``: bounds of the half-cycle duration in s.
+    * ``guess``: ``"standing"``, ``"random"`` (seeded), ``"reference"``
+      (joint angles of the study's reference data) or ``"auto"`` (the
+      reference when the study has one with joint angles, else standing).
+    * ``tol``, ``max_iter``, ``hessian`` (``"exact"`` or
+      ``"limited-memory"``): IPOPT settings.
+    * ``regularization``: weight of the small mean-squared (scaled) joint
+      acceleration and torque-excitation term added to every scalarised
+      objective, so that objectives that do not involve those controls stay
+      well posed (documented in the solver README).
+    * ``contact_threshold`` (N): vertical force above which a foot is in
+      contact (gait events, stance fraction).
+    """
+
+    requires = frozenset({"casadi"})
+
+    def __init__(self, *, speed: float = 1.33, mesh_intervals: int = 50,
+                 scheme: Literal["trapezoidal", "hermite_simpson"] = "trapezoidal",
+                 duration: list[float] | None = None,
+                 guess: Literal["auto", "standing", "random", "reference"] = "auto",
+                 tol: float = 1e-4, max_iter: int = 2000,
+                 hessian: Literal["exact", "limited-memory"] = "exact",
+                 regularization: float = 1e-3, contact_threshold: float = 20.0,
+                 print_level: int = 0) -> None:
+        if not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
+            raise InputError(f"The 'speed' parameter of collocation must be > 0 m/s; got {speed}")
+        if mesh_intervals < 2:
+            raise InputError(
+                f"The 'mesh_intervals' parameter of collocation must be >= 2; got {mesh_intervals}"
+            )
+        if scheme not in SCHEMES:
+            raise InputError(f"The 'scheme' parameter of collocation must be one of {SCHEMES}; "
+                             f"got {scheme!r}")
+        if guess not in (*GUESSES, "auto"):
+            raise InputError(f"The 'guess' parameter of collocation must be one of {GUESSES}; "
+                             f"got {guess!r}")
+        if duration is not None and (len(duration) != 2 or not 0 < duration[0] < duration[1]):
+            raise InputError(
+                f"The 'duration' parameter of collocation must be [min, max] with "
+                f"0 < min < max (s); got {duration}"
+            )
+        self.speed = speed
+        self.mesh_intervals = mesh_intervals
+        self.scheme = scheme
+        self.duration = duration
+        self.guess = guess
+        self.tol = tol
+        self.max_iter = max_iter
+        self.hessian = hessian
+        self.regularization = regularization
+        self.contact_threshold = contact_threshold
+        self.print_level = print_level
+
+    # ----------------------------------------------------------------- build
+    def duration_bounds(self) -> tuple[float, float]:
+        if self.duration is not None:
+            return float(self.duration[0]), float(self.duration[1])
+        return (0.2, 0.8)
+
+    def _bounds(self, model: Any) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray],
+                                           np.ndarray, np.ndarray]:
+        view = model.casadi_view()
+        names = view.coordinate_names
+        nq, nm, na = view.nq, view.nm, view.na
+        rng = model.bounds()
+        ql = np.array([rng[n][0] for n in names])
+        qu = np.array([rng[n][1] for n in names])
+        v = float(self.speed)
+        T_max = self.duration_bounds()[1]
+        itx, ity, itilt = (names.index(n) for n in ("pelvis_tx", "pelvis_ty", "pelvis_tilt"))
+        ql[itx], qu[itx] = -0.5, v * T_max + 0.5
+        ql[ity], qu[ity] = 0.5, 1.3
+        ql[itilt], qu[itilt] = -math.radians(30), math.radians(30)
+        vl, vu = np.full(nq, -20.0), np.full(nq, 20.0)
+        vl[itx], vu[itx] = 0.0, 3.0 * v + 1.0  # never backwards (cf. Moco PR 4262)
+        vl[ity], vu[ity] = -3.0, 3.0
+        al, au = np.full(nm, 0.01), np.ones(nm)
+        tl, tu = -np.ones(na), np.ones(na)
+        xl = np.concatenate([ql, vl, al, tl])
+        xu = np.concatenate([qu, vu, au, tu])
+        accl, accu = np.full(nq, -500.0), np.full(nq, 500.0)
+        for i in (itx, ity):
+            accl[i], accu[i] = -100.0, 100.0
+        ul = np.concatenate([accl, al, tl])
+        uu = np.concatenate([accu, au, tu])
+        xs = np.concatenate([np.ones(nq), np.full(nq, 5.0), np.ones(nm), np.ones(na)])
+        xs[itx] = max(v * T_max, 0.5)
+        us = np.concatenate([np.full(nq, 50.0), np.ones(nm), np.ones(na)])
+        return (xl, xu), (ul, uu), xs, us
+
+    def _build(self, problem: Problem) -> dict[str, Any]:
+        import casadi as ca
+
+        xb, ub, xs, us = self._bounds(problem.model)
+        tr = build_transcription(
+            problem, speed=float(self.speed), mesh_intervals=self.mesh_intervals,
+            scheme=self.scheme, duration=self.duration_bounds(),
+            regularization=self.regularization, x_bounds=xb, u_bounds=ub,
+            x_scale=xs, u_scale=us,
+        )
+        base = {
+            "expand": True,
+            "print_time": False,
+            "ipopt.print_level": self.print_level,
+            "ipopt.sb": "yes",
+            "ipopt.tol": self.tol,
+            "ipopt.constr_viol_tol": self.tol,
+            "ipopt.max_iter": self.max_iter,
+            "ipopt.linear_solver": "mumps",
+            # METIS ordering: 2-3x less fill than MUMPS' default on these KKT systems
+            "ipopt.mumps_pivot_order": 5,
+            "ipopt.mu_strategy": "adaptive",
+            "ipopt.hessian_approximation": self.hessian,
+            "ipopt.print_timing_statistics": "yes" if self.print_level >= 5 else "no",
+        }
+        cold = ca.nlpsol("collocation", "ipopt", tr.nlp, base)
+        return {"tr": tr, "cold": cold, "base": base, "warm": None,
+                "fn": node_functions(problem)}
+
+    def _warm_solver(self, built: dict[str, Any]) -> Any:
+        import casadi as ca
+
+        if built["warm"] is None:
+            opts = dict(built["base"])
+            opts.update({
+                "ipopt.warm_start_init_point": "yes",
+                "ipopt.warm_start_bound_push": 1e-6,
+                "ipopt.warm_start_slack_bound_push": 1e-6,
+                "ipopt.warm_start_mult_bound_push": 1e-6,
+                "ipopt.mu_init": 1e-4,
+                "ipopt.mu_strategy": "monotone",
+            })
+            built["warm"] = ca.nlpsol("collocation_warm", "ipopt", built["tr"].nlp, opts)
+        return built["warm"]
+
+    def transcription(self, problem: Problem) -> Transcription:
+        """The (cached) transcription of ``problem`` in this process."""
+        return self._cached(problem)["tr"]
+
+    def _cached(self, problem: Problem) -> dict[str, Any]:
+        key = ("collocation", problem.token or id(problem), repr(self.get_params()))
+        return worker_cache(key, lambda: self._build(problem))
+
+    def initial_guess(self, problem: Problem, tr: Transcription, seed: int) -> np.ndarray:
+        lo, hi = self.duration_bounds()
+        T = float(np.clip(0.55 if self.speed < 2.0 else 0.35, lo, hi))
+        ref = getattr(problem, "reference", None)
+        kind = self.guess
+        if kind == "auto":
+            has_angles = ref is not None and any(
+                m.signal == "q" and m.quantity in ref for m in problem.model.reference_maps().values()
+            )
+            kind = "reference" if has_angles else "standing"
+        X, U = initial_guess(kind, problem.model, N=tr.N, speed=float(self.speed), T=T,
+                             seed=seed, reference=ref)
+        return tr.pack(X, U, T, t=1.0)
+
+    # ----------------------------------------------------------------- solve
+    def _solve(self, problem: Problem, w: np.ndarray, *, warm_start: SolveResult | None,
+               seed: int, normalize: bool) -> SolveResult:
+        from .cycle import build_trajectory
+
+        built = self._cached(problem)
+        tr: Transcription = built["tr"]
+        norm = problem.normalization
+        n = problem.n_obj
+        sol_in = warm_start.solution if warm_start is not None else {}
+        warm = sol_in.get("V") is not None and np.asarray(sol_in["V"]).size == tr.n_var
+        x0 = np.asarray(sol_in["V"], dtype=float).copy() if warm else self.initial_guess(
+            problem, tr, seed)
+        if normalize:
+            p = np.concatenate([w, norm.utopia, norm.span])
+        else:
+            # raw objectives (anchor solves): divide each by its value at the
+            # initial point, which leaves the minimiser unchanged but gives IPOPT
+            # an objective of order one
+            J0 = np.abs(np.asarray(tr.J_function(x0, np.concatenate([w, np.zeros(n), np.ones(n)]))).ravel())
+            p = np.concatenate([w, np.zeros(n), np.where(J0 > 1e-12, J0, 1.0)])
+        args: dict[str, Any] = {"x0": x0, "p": p, "lbx": tr.lbx, "ubx": tr.ubx, "lbg": tr.lbg,
+                                "ubg": tr.ubg}
+        solver = built["cold"]
+        if warm and np.asarray(sol_in.get("lam_g", [])).size == tr.lbg.size:
+            args["lam_g0"] = np.asarray(sol_in["lam_g"], dtype=float)
+            args["lam_x0"] = np.asarray(sol_in["lam_x"], dtype=float)
+            solver = self._warm_solver(built)
+        if tr.epigraph:
+            # start the epigraph variable where its constraints hold
+            J = np.asarray(tr.J_function(x0, p)).ravel()
+            Jn = (J - p[n : 2 * n]) / p[2 * n :]
+            x0[tr.index["t"]] = float(np.max(w * Jn)) + 1e-6
+        sol = solver(**args)
+        stats = solver.stats()
+        status = str(stats.get("return_status", "unknown"))
+        iters = int(stats.get("iter_count", 0))
+        V = np.asarray(sol["x"]).ravel()
+        if status not in _SUCCESS or not np.all(np.isfinite(V)):
+            return SolveResult.failed(f"IPOPT: {status}", status=status, iterations=iters)
+        parts = tr.unpack(V)
+        J = np.asarray(tr.J_function(V, p)).ravel()
+        traj, events = build_trajectory(problem.model, built["fn"], parts["X"], parts["U"],
+                                        float(parts["T"][0]), float(self.speed),
+                                        contact_threshold=self.contact_threshold)
+        info = dict(events)
+        info["half_cycle_duration"] = float(parts["T"][0])
+        info["t_solver"] = float(stats.get("t_wall_total", 0.0))
+        return SolveResult(
+            state="COMPLETE", F=J, status=status, iterations=iters, trajectory=traj,
+            solution={"V": V, "lam_g": np.asarray(sol["lam_g"]).ravel(),
+                      "lam_x": np.asarray(sol["lam_x"]).ravel()},
+            info=info,
+        )

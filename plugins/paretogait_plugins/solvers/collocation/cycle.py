@@ -1,0 +1,125 @@
+"""From a solved half cycle to the record: signals, full cycle, gait events.
+
+The second half of the cycle is the first half mirrored (left and right
+swapped, ``pelvis_tx`` and the centre of mass shifted by the half-cycle
+distance).  The full cycle is then rotated so that 0 % is the right heel
+strike (the first upward crossing of ``contact_threshold`` by the right
+vertical GRF), as in the reference data, and resampled on 0, 1, ..., 100 %.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from paretogait.records import Trajectory
+
+__all__ = ["half_cycle_signals", "full_cycle", "build_trajectory", "gait_events"]
+
+#: Signals that drift by the distance travelled (channel label -> drift per metre).
+_DRIFTING = {("q", "pelvis_tx"), ("com", "x")}
+
+
+def _swap_label(label: str) -> str:
+    if label.endswith("_r"):
+        return label[:-2] + "_l"
+    if label.endswith("_l"):
+        return label[:-2] + "_r"
+    return label
+
+
+def half_cycle_signals(fn: dict[str, Any], X: np.ndarray, U: np.ndarray) -> dict[str, np.ndarray]:
+    """Every named signal at the mesh nodes, as ``(channels, N+1)`` arrays."""
+    outs = fn["signals"].map(X.shape[1])(X, U)
+    return {name: np.asarray(v, dtype=float) for name, v in zip(fn["names"], outs)}
+
+
+def mirror_signal(model: Any, name: str, labels: tuple[str, ...], value: np.ndarray,
+                  shift: float) -> tuple[str, np.ndarray]:
+    """The value of signal ``name`` on the other side (and its name there)."""
+    mir = model.mirror
+    other = mir.swap_name(name) if name.endswith(("_r", "_l")) else name
+    try:
+        perm, sign = mir.perm_sign(name)
+        out = sign[:, None] * value[perm]
+    except KeyError:
+        perm = [labels.index(_swap_label(lab)) if _swap_label(lab) in labels else i
+                for i, lab in enumerate(labels)]
+        out = value[perm]
+    out = np.array(out, dtype=float)
+    for i, lab in enumerate(labels):
+        if (name, lab) in _DRIFTING:
+            out[i] += shift
+    return other, out
+
+
+def full_cycle(model: Any, signals: dict[str, np.ndarray], t: np.ndarray, distance: float,
+               labels: dict[str, tuple[str, ...]]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Time ``(2N+1,)`` and signals of the full cycle from the half-cycle nodes."""
+    T = float(t[-1])
+    t_full = np.concatenate([t, T + t[1:]])
+    second: dict[str, np.ndarray] = {}
+    for name, value in signals.items():
+        other, mirrored = mirror_signal(model, name, labels[name], value, distance)
+        second[other] = mirrored
+    full = {}
+    for name, value in signals.items():
+        full[name] = np.concatenate([value, second[name][:, 1:]], axis=1)
+    return t_full, full
+
+
+def gait_events(t: np.ndarray, fy_right: np.ndarray, threshold: float) -> dict[str, float]:
+    """Right heel strike time, stance fraction and flight fraction of a periodic cycle."""
+    period = float(t[-1] - t[0])
+    on = fy_right > threshold
+    stance = float(np.trapezoid(on.astype(float), t) / period)
+    t_hs = float(t[0])
+    for i in range(1, len(t)):
+        if fy_right[i - 1] <= threshold < fy_right[i]:
+            frac = (threshold - fy_right[i - 1]) / (fy_right[i] - fy_right[i - 1])
+            t_hs = float(t[i - 1] + frac * (t[i] - t[i - 1]))
+            break
+    return {"heel_strike_time": t_hs, "stance_fraction": stance}
+
+
+def resample_cycle(t: np.ndarray, value: np.ndarray, t0: float, percent: np.ndarray,
+                   drift: np.ndarray) -> np.ndarray:
+    """Values at ``t0 + percent% of the period`` on a periodic signal with a linear drift."""
+    period = float(t[-1] - t[0])
+    tq = t0 + percent / 100.0 * period
+    rate = drift[:, None] / period
+    periodic = value - rate * (t - t[0])[None, :]
+    wrapped = t[0] + np.mod(tq - t[0], period)
+    out = np.vstack([np.interp(wrapped, t, row) for row in periodic])
+    return out + rate * (tq - t[0])[None, :]
+
+
+def build_trajectory(model: Any, fn: dict[str, Any], X: np.ndarray, U: np.ndarray, T: float,
+                     speed: float, *, contact_threshold: float) -> tuple[Trajectory, dict[str, float]]:
+    """The :class:`Trajectory` of a solved half cycle, and gait-event figures."""
+    N = X.shape[1] - 1
+    t = np.linspace(0.0, T, N + 1)
+    signals = half_cycle_signals(fn, X, U)
+    info_sig = model.signals()
+    labels = {n: info_sig[n].labels for n in signals}
+    units = {n: info_sig[n].unit for n in signals}
+    distance = speed * T
+    t_full, full = full_cycle(model, signals, t, distance, labels)
+    fy = full["grf_r"][labels["grf_r"].index("Fy")]
+    events = gait_events(t_full, fy, contact_threshold)
+    percent = np.linspace(0.0, 100.0, 101)
+    cycle = {}
+    for name, value in full.items():
+        drift = np.array([2 * distance if (name, lab) in _DRIFTING else 0.0 for lab in labels[name]])
+        cycle[name] = resample_cycle(t_full, value, events["heel_strike_time"], percent, drift)
+    depth = np.asarray(fn["contact"].map(N + 1)(X[: model.casadi_view().nq], X[model.casadi_view().nq : 2 * model.casadi_view().nq])[4])
+    events["max_penetration"] = float(max(depth.max(), 0.0))
+    fyc = cycle["grf_r"][labels["grf_r"].index("Fy")] / model.weight
+    events["peak_vertical_grf_bw"] = float(fyc.max())
+    fyl = cycle["grf_l"][labels["grf_l"].index("Fy")] / model.weight
+    events["flight_fraction"] = float(np.mean((fyc * model.weight <= contact_threshold)
+                                              & (fyl * model.weight <= contact_threshold)))
+    traj = Trajectory(time=t, signals=signals, distance=distance, labels=labels, units=units,
+                      percent=percent, cycle=cycle)
+    return traj, events

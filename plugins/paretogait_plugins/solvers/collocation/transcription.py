@@ -1,0 +1,291 @@
+"""Direct transcription of the symmetric half-cycle gait problem into an NLP.
+
+States ``x = (q, qdot, a, a_torque)`` and controls ``u = (qddot, e,
+e_torque)`` live on the mesh nodes ``k = 0..N`` (and, for Hermite-Simpson,
+on the interval midpoints); the half-cycle duration ``T`` is free.  As in
+Falisse et al. (2019), the skeleton dynamics are implicit: ``qddot`` is a
+control and the model's inverse-dynamics residual is an equality path
+constraint at every collocation point, so that no mass matrix is inverted.
+
+Constraints, in the order they sit in ``g``:
+
+1. collocation defects (trapezoidal, or separated Hermite-Simpson: the
+   midpoint interpolation and the Simpson quadrature), scaled by the state
+   scales;
+2. path constraints: ``dynamics_residual / body_mass`` at every node (and
+   midpoint);
+3. symmetry: ``x_N = M x_0`` except ``pelvis_tx``, and ``e_N = M e_0``;
+   ``pelvis_tx(T) - pelvis_tx(0) = v T`` (the prescribed average speed);
+4. the scalarisation's inequality constraints (``w_i * Jn_i - t <= 0`` for
+   Chebyshev).
+
+Objectives are quadratures of their integrands over the half cycle divided
+by the distance ``d = v T`` (seed 000, equation 1); the weights, utopia and
+span of the normalisation are NLP parameters, so one NLP serves every weight
+vector of a study.  Decision variables are scaled (``x = scale * z``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from paretogait.interfaces import Problem
+
+__all__ = ["Transcription", "build_transcription", "SCHEMES"]
+
+SCHEMES = ("trapezoidal", "hermite_simpson")
+
+
+@dataclass
+class Transcription:
+    """The NLP and everything needed to pack and unpack its decision vector."""
+
+    nlp: dict[str, Any]
+    N: int
+    scheme: str
+    nq: int
+    nm: int
+    na: int
+    nx: int
+    nu: int
+    n_obj: int
+    epigraph: bool
+    x_scale: np.ndarray
+    u_scale: np.ndarray
+    lbx: np.ndarray
+    ubx: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    n_var: int
+    index: dict[str, slice] = field(default_factory=dict)
+    J_function: Any = None
+    speed: float = 0.0
+
+    @property
+    def n_mid(self) -> int:
+        return self.N if self.scheme == "hermite_simpson" else 0
+
+    def unpack(self, V: np.ndarray) -> dict[str, np.ndarray]:
+        """Unscaled arrays from a decision vector: X (nx, N+1), U (nu, N+1), T, ..."""
+        V = np.asarray(V, dtype=float).ravel()
+        out: dict[str, np.ndarray] = {}
+        out["X"] = V[self.index["X"]].reshape(self.nx, self.N + 1, order="F") * self.x_scale[:, None]
+        out["U"] = V[self.index["U"]].reshape(self.nu, self.N + 1, order="F") * self.u_scale[:, None]
+        if self.n_mid:
+            out["Xm"] = V[self.index["Xm"]].reshape(self.nx, self.N, order="F") * self.x_scale[:, None]
+            out["Um"] = V[self.index["Um"]].reshape(self.nu, self.N, order="F") * self.u_scale[:, None]
+        out["T"] = V[self.index["T"]]
+        if self.epigraph:
+            out["t"] = V[self.index["t"]]
+        return out
+
+    def pack(self, X: np.ndarray, U: np.ndarray, T: float, t: float = 0.0,
+             Xm: np.ndarray | None = None, Um: np.ndarray | None = None) -> np.ndarray:
+        """A decision vector from unscaled arrays (midpoints interpolated when not given)."""
+        V = np.zeros(self.n_var)
+        V[self.index["X"]] = (np.asarray(X) / self.x_scale[:, None]).ravel(order="F")
+        V[self.index["U"]] = (np.asarray(U) / self.u_scale[:, None]).ravel(order="F")
+        if self.n_mid:
+            Xm = 0.5 * (X[:, :-1] + X[:, 1:]) if Xm is None else Xm
+            Um = 0.5 * (U[:, :-1] + U[:, 1:]) if Um is None else Um
+            V[self.index["Xm"]] = (np.asarray(Xm) / self.x_scale[:, None]).ravel(order="F")
+            V[self.index["Um"]] = (np.asarray(Um) / self.u_scale[:, None]).ravel(order="F")
+        V[self.index["T"]] = T
+        if self.epigraph:
+            V[self.index["t"]] = t
+        return V
+
+
+def _mirror_matrix(model: Any, nq: int, nm: int, na: int) -> tuple[np.ndarray, np.ndarray]:
+    mir = model.mirror
+    Pq, Pm, Pa = mir.matrix("q"), mir.matrix("a"), mir.matrix("a_torque")
+    Mx = np.zeros((2 * nq + nm + na,) * 2)
+    Mx[:nq, :nq] = Pq
+    Mx[nq : 2 * nq, nq : 2 * nq] = Pq
+    Mx[2 * nq : 2 * nq + nm, 2 * nq : 2 * nq + nm] = Pm
+    Mx[2 * nq + nm :, 2 * nq + nm :] = Pa
+    Mu = np.zeros((nq + nm + na,) * 2)
+    Mu[:nq, :nq] = Pq
+    Mu[nq : nq + nm, nq : nq + nm] = Pm
+    Mu[nq + nm :, nq + nm :] = Pa
+    return Mx, Mu
+
+
+def node_functions(problem: Problem) -> dict[str, Any]:
+    """SX Functions of one node: dynamics, path residual, objective integrands, signals."""
+    import casadi as ca
+
+    model = problem.model
+    view = model.casadi_view()
+    nq, nm, na = view.nq, view.nm, view.na
+    x = ca.SX.sym("x", 2 * nq + nm + na)
+    u = ca.SX.sym("u", nq + nm + na)
+    q, qdot = x[:nq], x[nq : 2 * nq]
+    a, at = x[2 * nq : 2 * nq + nm], x[2 * nq + nm :]
+    qddot, e, et = u[:nq], u[nq : nq + nm], u[nq + nm :]
+    adot = view.activation_dynamics(e, a)
+    atdot = view.torque_activation_dynamics(et, at)
+    xdot = ca.vertcat(qdot, qddot, adot, atdot)
+    residual = view.dynamics_residual(q, qdot, qddot, a, at) / float(model.body_mass)
+    outs = view.signals(q, qdot, qddot, a, e, at, et)
+    names = view.info["signal_names"]
+    sig = dict(zip(names, outs))
+    L = ca.vertcat(*[obj.integrand(sig) for obj in problem.objectives])
+    return {
+        "dynamics": ca.Function("dynamics", [x, u], [xdot]),
+        "path": ca.Function("path", [x, u], [residual]),
+        "integrands": ca.Function("integrands", [x, u], [L]),
+        "signals": ca.Function("signals", [x, u], list(outs), ["x", "u"], names,
+                               {"allow_duplicate_io_names": True}),
+        "contact": view.contact,
+        "names": names,
+    }
+
+
+def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, scheme: str,
+                        duration: tuple[float, float], regularization: float,
+                        x_bounds: tuple[np.ndarray, np.ndarray],
+                        u_bounds: tuple[np.ndarray, np.ndarray],
+                        x_scale: np.ndarray, u_scale: np.ndarray) -> Transcription:
+    """Build the NLP ``{"x", "p", "f", "g"}`` with its bounds (see the module docstring)."""
+    import casadi as ca
+
+    if scheme not in SCHEMES:
+        raise ValueError(f"unknown collocation scheme {scheme!r}; use one of {SCHEMES}")
+    model = problem.model
+    view = model.casadi_view()
+    nq, nm, na = view.nq, view.nm, view.na
+    nx, nu = 2 * nq + nm + na, nq + nm + na
+    N = int(mesh_intervals)
+    n_obj = problem.n_obj
+    scal = problem.scalarization
+    epigraph = bool(scal.uses_epigraph)
+    hs = scheme == "hermite_simpson"
+    fn = node_functions(problem)
+
+    # ------------------------------------------------------------- variables
+    blocks: list[tuple[str, int]] = [("X", nx * (N + 1)), ("U", nu * (N + 1))]
+    if hs:
+        blocks += [("Xm", nx * N), ("Um", nu * N)]
+    blocks += [("T", 1)]
+    if epigraph:
+        blocks += [("t", 1)]
+    index: dict[str, slice] = {}
+    start = 0
+    for name, size in blocks:
+        index[name] = slice(start, start + size)
+        start += size
+    n_var = start
+    V = ca.MX.sym("V", n_var)
+    xs = ca.DM(x_scale)
+    us = ca.DM(u_scale)
+    X = ca.reshape(V[index["X"]], nx, N + 1) * ca.repmat(xs, 1, N + 1)
+    U = ca.reshape(V[index["U"]], nu, N + 1) * ca.repmat(us, 1, N + 1)
+    T = V[index["T"]]
+    h = T / N
+
+    p = ca.MX.sym("p", 3 * n_obj)
+    w, utopia, span = p[:n_obj], p[n_obj : 2 * n_obj], p[2 * n_obj :]
+
+    dyn = fn["dynamics"].map(N + 1)
+    path = fn["path"].map(N + 1)
+    integ = fn["integrands"].map(N + 1)
+    Fk = dyn(X, U)
+    inv_xs = ca.repmat(ca.DM(1.0 / x_scale), 1, N)
+
+    g: list[Any] = []
+    lbg: list[np.ndarray] = []
+    ubg: list[np.ndarray] = []
+
+    def eq(expr: Any) -> None:
+        g.append(ca.vec(expr))
+        lbg.append(np.zeros(expr.numel()))
+        ubg.append(np.zeros(expr.numel()))
+
+    Lk = integ(X, U)
+    if hs:
+        Xm = ca.reshape(V[index["Xm"]], nx, N) * ca.repmat(xs, 1, N)
+        Um = ca.reshape(V[index["Um"]], nu, N) * ca.repmat(us, 1, N)
+        Fm = fn["dynamics"].map(N)(Xm, Um)
+        x0, x1 = X[:, :-1], X[:, 1:]
+        f0, f1 = Fk[:, :-1], Fk[:, 1:]
+        eq((Xm - (0.5 * (x0 + x1) + h / 8 * (f0 - f1))) * inv_xs)
+        eq((x1 - x0 - h / 6 * (f0 + 4 * Fm + f1)) * inv_xs)
+        eq(path(X, U))
+        eq(fn["path"].map(N)(Xm, Um))
+        Lm = fn["integrands"].map(N)(Xm, Um)
+        quad = (ca.sum2(Lk[:, :-1] + Lk[:, 1:]) + 4 * ca.sum2(Lm)) * (h / 6)
+    else:
+        eq((X[:, 1:] - X[:, :-1] - h / 2 * (Fk[:, :-1] + Fk[:, 1:])) * inv_xs)
+        eq(path(X, U))
+        quad = (ca.sum2(Lk) - 0.5 * (Lk[:, 0] + Lk[:, -1])) * h
+
+    # ------------------------------------------------------------- symmetry
+    Mx, Mu = _mirror_matrix(model, nq, nm, na)
+    itx = view.coordinate_names.index("pelvis_tx")
+    keep = np.ones(nx, dtype=bool)
+    keep[itx] = False
+    sym = ca.mtimes(ca.DM(Mx), X[:, 0]) - X[:, N]
+    eq(sym[np.flatnonzero(keep).tolist()] * ca.DM(1.0 / x_scale[keep]))
+    ie = slice(nq, nu)  # excitations (muscle and torque), not qddot
+    sym_u = ca.mtimes(ca.DM(Mu), U[:, 0]) - U[:, N]
+    eq(sym_u[ie])
+    distance = speed * T
+    eq((X[itx, N] - X[itx, 0] - distance) / max(speed, 1e-9))
+
+    # ------------------------------------------------------------- objectives
+    J = []
+    for i, obj in enumerate(problem.objectives):
+        if obj.kind == "terminal":
+            J.append(Lk[i, -1])
+        elif obj.per_distance:
+            J.append(quad[i] / distance)
+        else:
+            J.append(quad[i])
+    Jn = [(J[i] - utopia[i]) / span[i] for i in range(n_obj)]
+    t = V[index["t"]] if epigraph else None
+    f, cons = scal.formulate(Jn, w, t)
+    for c in cons:
+        g.append(c)
+        lbg.append(np.array([-np.inf]))
+        ubg.append(np.array([0.0]))
+    if regularization > 0:
+        # small, documented regularisation: mean squared scaled accelerations and
+        # torque excitations, so that objectives that ignore them stay well posed
+        Uz = ca.reshape(V[index["U"]], nu, N + 1)
+        qdd = Uz[:nq, :]
+        ett = Uz[nq + nm :, :]
+        f = f + regularization * (ca.sumsqr(qdd) / (nq * (N + 1)) + ca.sumsqr(ett) / (max(na, 1) * (N + 1)))
+
+    # ------------------------------------------------------------- bounds
+    lbx = np.zeros(n_var)
+    ubx = np.zeros(n_var)
+    xl, xu = (np.asarray(b, dtype=float) for b in x_bounds)
+    ul, uu = (np.asarray(b, dtype=float) for b in u_bounds)
+    lbx[index["X"]] = np.tile(xl / x_scale, N + 1)
+    ubx[index["X"]] = np.tile(xu / x_scale, N + 1)
+    lbx[index["U"]] = np.tile(ul / u_scale, N + 1)
+    ubx[index["U"]] = np.tile(uu / u_scale, N + 1)
+    if hs:
+        lbx[index["Xm"]] = np.tile(xl / x_scale, N)
+        ubx[index["Xm"]] = np.tile(xu / x_scale, N)
+        lbx[index["Um"]] = np.tile(ul / u_scale, N)
+        ubx[index["Um"]] = np.tile(uu / u_scale, N)
+    # the half cycle starts at pelvis_tx = 0
+    first_tx = index["X"].start + itx
+    lbx[first_tx] = ubx[first_tx] = 0.0
+    lbx[index["T"]], ubx[index["T"]] = duration
+    if epigraph:
+        lbx[index["t"]], ubx[index["t"]] = -np.inf, np.inf
+
+    nlp = {"x": V, "p": p, "f": f, "g": ca.vertcat(*g)}
+    J_function = ca.Function("J", [V, p], [ca.vertcat(*J)], ["V", "p"], ["J"])
+    return Transcription(
+        nlp=nlp, N=N, scheme=scheme, nq=nq, nm=nm, na=na, nx=nx, nu=nu, n_obj=n_obj,
+        epigraph=epigraph, x_scale=np.asarray(x_scale, float), u_scale=np.asarray(u_scale, float),
+        lbx=lbx, ubx=ubx, lbg=np.concatenate(lbg), ubg=np.concatenate(ubg), n_var=n_var,
+        index=index, J_function=J_function, speed=speed,
+    )
