@@ -37,6 +37,21 @@ class SerialExecutor(Executor):
         return fut
 
 
+_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def _single_threaded_worker() -> None:
+    """Process-pool initializer: one BLAS/OpenMP thread per worker.
+
+    The pool already runs one worker per core; letting each worker's linear
+    algebra (MUMPS, OpenBLAS) spawn threads as well oversubscribes the cores
+    (measured: a third of the CPU time went to the kernel in a 2-worker walking
+    study).  A value the user set in the environment is kept.
+    """
+    for var in _THREAD_VARS:
+        os.environ.setdefault(var, "1")
+
+
 def default_workers() -> int:
     try:
         return max(1, len(os.sched_getaffinity(0)))
@@ -57,7 +72,8 @@ def make_executor(section: ExecutorSection) -> Iterator[tuple[Executor, int]]:
         return
     if section.kind == "process":
         ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
+                                 initializer=_single_threaded_worker) as ex:
             yield ex, workers
         return
     # dask

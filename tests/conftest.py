@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import os
 import textwrap
+
+# One BLAS/OpenMP thread, as the study runner gives its workers: on 2 cores,
+# MUMPS and OpenBLAS threads only oversubscribe them (see paretogait.executors).
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 from pathlib import Path
 
 import pytest
 
-from paretogait import paths
 
 
 @pytest.fixture
@@ -65,13 +69,3 @@ def toy_two(write_study):
 
 def _write_text(write_study, text: str) -> Path:
     return write_study(text)
-
-
-def shared_data_or_skip() -> Path:
-    """The shared reference data folder; skips without it, except on CI."""
-    d = paths.shared_data_dir()
-    if not d.is_dir():
-        if os.environ.get("CI"):
-            pytest.fail(f"shared data folder {d} is missing on CI")
-        pytest.skip(f"shared data folder {d} is not present")
-    return d

@@ -2,6 +2,7 @@
 conformance suites that every registered plugin of a family runs (also usable
 by third-party plugin packages in their own test suites)."""
 
+from paretogait.testing.data import shared_data_or_skip
 from paretogait.testing.toy import (
     ToyAnalyticSolver,
     ToyDistance,

@@ -138,10 +138,9 @@ class Collocation(Solver):
             problem, speed=float(self.speed), mesh_intervals=self.mesh_intervals,
             scheme=self.scheme, duration=self.duration_bounds(),
             regularization=self.regularization, x_bounds=xb, u_bounds=ub,
-            x_scale=xs, u_scale=us,
+            x_scale=xs, u_scale=us, symbolic="SX",
         )
         base = {
-            "expand": True,
             "print_time": False,
             "ipopt.print_level": self.print_level,
             "ipopt.sb": "yes",
@@ -183,7 +182,9 @@ class Collocation(Solver):
         key = ("collocation", problem.token or id(problem), repr(self.get_params()))
         return worker_cache(key, lambda: self._build(problem))
 
-    def initial_guess(self, problem: Problem, tr: Transcription, seed: int) -> np.ndarray:
+    def initial_guess(self, problem: Problem, tr: Transcription,
+                      seed: int) -> tuple[np.ndarray, np.ndarray, float]:
+        """States, controls and half-cycle duration of the initial guess."""
         lo, hi = self.duration_bounds()
         T = float(np.clip(0.55 if self.speed < 2.0 else 0.35, lo, hi))
         ref = getattr(problem, "reference", None)
@@ -195,7 +196,7 @@ class Collocation(Solver):
             kind = "reference" if has_angles else "standing"
         X, U = initial_guess(kind, problem.model, N=tr.N, speed=float(self.speed), T=T,
                              seed=seed, reference=ref)
-        return tr.pack(X, U, T, t=1.0)
+        return X, U, T
 
     # ----------------------------------------------------------------- solve
     def _solve(self, problem: Problem, w: np.ndarray, *, warm_start: SolveResult | None,
@@ -208,16 +209,22 @@ class Collocation(Solver):
         n = problem.n_obj
         sol_in = warm_start.solution if warm_start is not None else {}
         warm = sol_in.get("V") is not None and np.asarray(sol_in["V"]).size == tr.n_var
-        x0 = np.asarray(sol_in["V"], dtype=float).copy() if warm else self.initial_guess(
-            problem, tr, seed)
+        p_unit = np.concatenate([w, np.zeros(n), np.ones(n)])
+        if warm:
+            x0 = np.asarray(sol_in["V"], dtype=float).copy()
+        else:
+            X, U, T = self.initial_guess(problem, tr, seed)
+            x0 = tr.pack(X, U, T, p_unit)
         if normalize:
             p = np.concatenate([w, norm.utopia, norm.span])
         else:
             # raw objectives (anchor solves): divide each by its value at the
             # initial point, which leaves the minimiser unchanged but gives IPOPT
             # an objective of order one
-            J0 = np.abs(np.asarray(tr.J_function(x0, np.concatenate([w, np.zeros(n), np.ones(n)]))).ravel())
+            tr.fill_accumulators(x0, p_unit)
+            J0 = np.abs(np.asarray(tr.J_function(x0, p_unit)).ravel())
             p = np.concatenate([w, np.zeros(n), np.where(J0 > 1e-12, J0, 1.0)])
+        tr.fill_accumulators(x0, p)
         args: dict[str, Any] = {"x0": x0, "p": p, "lbx": tr.lbx, "ubx": tr.ubx, "lbg": tr.lbg,
                                 "ubg": tr.ubg}
         solver = built["cold"]

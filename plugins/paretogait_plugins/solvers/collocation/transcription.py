@@ -63,6 +63,8 @@ class Transcription:
     index: dict[str, slice] = field(default_factory=dict)
     J_function: Any = None
     speed: float = 0.0
+    integral: list[int] = field(default_factory=list)
+    integrands: Any = None
 
     @property
     def n_mid(self) -> int:
@@ -77,14 +79,17 @@ class Transcription:
         if self.n_mid:
             out["Xm"] = V[self.index["Xm"]].reshape(self.nx, self.N, order="F") * self.x_scale[:, None]
             out["Um"] = V[self.index["Um"]].reshape(self.nu, self.N, order="F") * self.u_scale[:, None]
-        out["T"] = V[self.index["T"]]
+        out["h"] = V[self.index["h"]]
+        out["T"] = np.array([self.N * out["h"][0]])
         if self.epigraph:
             out["t"] = V[self.index["t"]]
         return out
 
-    def pack(self, X: np.ndarray, U: np.ndarray, T: float, t: float = 0.0,
+    def pack(self, X: np.ndarray, U: np.ndarray, T: float, p: np.ndarray, t: float = 0.0,
              Xm: np.ndarray | None = None, Um: np.ndarray | None = None) -> np.ndarray:
-        """A decision vector from unscaled arrays (midpoints interpolated when not given)."""
+        """A decision vector from unscaled arrays: midpoints interpolated when not
+        given, objective accumulators integrated from the integrands (with the
+        normalisation of parameter vector ``p``)."""
         V = np.zeros(self.n_var)
         V[self.index["X"]] = (np.asarray(X) / self.x_scale[:, None]).ravel(order="F")
         V[self.index["U"]] = (np.asarray(U) / self.u_scale[:, None]).ravel(order="F")
@@ -93,10 +98,33 @@ class Transcription:
             Um = 0.5 * (U[:, :-1] + U[:, 1:]) if Um is None else Um
             V[self.index["Xm"]] = (np.asarray(Xm) / self.x_scale[:, None]).ravel(order="F")
             V[self.index["Um"]] = (np.asarray(Um) / self.u_scale[:, None]).ravel(order="F")
-        V[self.index["T"]] = T
+        V[self.index["h"]] = T / self.N
         if self.epigraph:
             V[self.index["t"]] = t
+        self.fill_accumulators(V, p)
         return V
+
+    def fill_accumulators(self, V: np.ndarray, p: np.ndarray) -> None:
+        """Set the objective accumulators of ``V`` consistent with its trajectory."""
+        nQ = len(self.integral)
+        if not nQ:
+            return
+        parts = self.unpack(V)
+        h = parts["h"]
+        n = self.n_obj
+        span = np.asarray(p, dtype=float)[2 * n :][self.integral][:, None]
+        L = np.asarray(self.integrands.map(self.N + 1)(parts["X"], parts["U"]))[self.integral] / span
+        if self.n_mid:
+            Lm = np.asarray(self.integrands.map(self.N)(parts["Xm"], parts["Um"]))[self.integral] / span
+            inc = h[None, :] / 6 * (L[:, :-1] + 4 * Lm + L[:, 1:])
+        else:
+            inc = h[None, :] / 2 * (L[:, :-1] + L[:, 1:])
+        Q = np.concatenate([np.zeros((nQ, 1)), np.cumsum(inc, axis=1)], axis=1)
+        V[self.index["Q"]] = Q.ravel(order="F")
+        if self.n_mid:
+            r0, r1 = L[:, :-1], L[:, 1:]
+            Qm = 0.5 * (Q[:, :-1] + Q[:, 1:]) + h[None, :] / 8 * (r0 - r1)
+            V[self.index["Qm"]] = Qm.ravel(order="F")
 
 
 def _mirror_matrix(model: Any, nq: int, nm: int, na: int) -> tuple[np.ndarray, np.ndarray]:
@@ -149,8 +177,17 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
                         duration: tuple[float, float], regularization: float,
                         x_bounds: tuple[np.ndarray, np.ndarray],
                         u_bounds: tuple[np.ndarray, np.ndarray],
-                        x_scale: np.ndarray, u_scale: np.ndarray) -> Transcription:
-    """Build the NLP ``{"x", "p", "f", "g"}`` with its bounds (see the module docstring)."""
+                        x_scale: np.ndarray, u_scale: np.ndarray,
+                        symbolic: str = "MX") -> Transcription:
+    """Build the NLP ``{"x", "p", "f", "g"}`` with its bounds (see the module docstring).
+
+    Two choices keep the constraint Jacobian and the Lagrangian Hessian
+    banded, which is what makes CasADi's derivative colouring (and so every
+    IPOPT iteration) cheap: each integral objective is an extra state
+    (``Qdot_i = L_i / span_i``, collocated like the others, ``Q_i(0) = 0``),
+    so no constraint sums over all nodes; and the mesh step is one variable
+    per interval (``h_k = h_{k+1}``), so no variable enters every defect.
+    """
     import casadi as ca
 
     if scheme not in SCHEMES:
@@ -165,12 +202,15 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
     epigraph = bool(scal.uses_epigraph)
     hs = scheme == "hermite_simpson"
     fn = node_functions(problem)
+    integral = [i for i, o in enumerate(problem.objectives) if o.kind == "integral"]
+    nQ = len(integral)
 
     # ------------------------------------------------------------- variables
-    blocks: list[tuple[str, int]] = [("X", nx * (N + 1)), ("U", nu * (N + 1))]
+    blocks: list[tuple[str, int]] = [("X", nx * (N + 1)), ("U", nu * (N + 1)),
+                                     ("Q", nQ * (N + 1))]
     if hs:
-        blocks += [("Xm", nx * N), ("Um", nu * N)]
-    blocks += [("T", 1)]
+        blocks += [("Xm", nx * N), ("Um", nu * N), ("Qm", nQ * N)]
+    blocks += [("h", N)]
     if epigraph:
         blocks += [("t", 1)]
     index: dict[str, slice] = {}
@@ -179,22 +219,30 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
         index[name] = slice(start, start + size)
         start += size
     n_var = start
-    V = ca.MX.sym("V", n_var)
-    xs = ca.DM(x_scale)
-    us = ca.DM(u_scale)
-    X = ca.reshape(V[index["X"]], nx, N + 1) * ca.repmat(xs, 1, N + 1)
-    U = ca.reshape(V[index["U"]], nu, N + 1) * ca.repmat(us, 1, N + 1)
-    T = V[index["T"]]
-    h = T / N
-
-    p = ca.MX.sym("p", 3 * n_obj)
+    sym = ca.SX if symbolic == "SX" else ca.MX
+    V = sym.sym("V", n_var)
+    p = sym.sym("p", 3 * n_obj)
     w, utopia, span = p[:n_obj], p[n_obj : 2 * n_obj], p[2 * n_obj :]
+    xs, us = ca.DM(x_scale), ca.DM(u_scale)
 
-    dyn = fn["dynamics"].map(N + 1)
-    path = fn["path"].map(N + 1)
-    integ = fn["integrands"].map(N + 1)
-    Fk = dyn(X, U)
-    inv_xs = ca.repmat(ca.DM(1.0 / x_scale), 1, N)
+    def states(name: str, cols: int) -> Any:
+        return ca.reshape(V[index[name]], nx, cols) * ca.repmat(xs, 1, cols)
+
+    def controls(name: str, cols: int) -> Any:
+        return ca.reshape(V[index[name]], nu, cols) * ca.repmat(us, 1, cols)
+
+    X, U = states("X", N + 1), controls("U", N + 1)
+    Q = ca.reshape(V[index["Q"]], nQ, N + 1)
+    h = ca.reshape(V[index["h"]], 1, N)
+    T = N * h[0]
+    inv_span = 1.0 / span[integral] if nQ else None
+
+    def full_rates(Xc: Any, Uc: Any, cols: int) -> tuple[Any, Any, Any]:
+        """State rates (scaled), accumulator rates and integrands on ``cols`` points."""
+        F = fn["dynamics"].map(cols)(Xc, Uc) * ca.repmat(ca.DM(1.0 / x_scale), 1, cols)
+        L = fn["integrands"].map(cols)(Xc, Uc)
+        R = L[integral, :] * ca.repmat(inv_span, 1, cols) if nQ else None
+        return F, R, L
 
     g: list[Any] = []
     lbg: list[np.ndarray] = []
@@ -205,31 +253,40 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
         lbg.append(np.zeros(expr.numel()))
         ubg.append(np.zeros(expr.numel()))
 
-    Lk = integ(X, U)
+    Xz = ca.reshape(V[index["X"]], nx, N + 1)  # scaled states
+    Fk, Rk, Lk = full_rates(X, U, N + 1)
+    H = ca.repmat(h, nx, 1)
     if hs:
-        Xm = ca.reshape(V[index["Xm"]], nx, N) * ca.repmat(xs, 1, N)
-        Um = ca.reshape(V[index["Um"]], nu, N) * ca.repmat(us, 1, N)
-        Fm = fn["dynamics"].map(N)(Xm, Um)
-        x0, x1 = X[:, :-1], X[:, 1:]
-        f0, f1 = Fk[:, :-1], Fk[:, 1:]
-        eq((Xm - (0.5 * (x0 + x1) + h / 8 * (f0 - f1))) * inv_xs)
-        eq((x1 - x0 - h / 6 * (f0 + 4 * Fm + f1)) * inv_xs)
-        eq(path(X, U))
+        Xm, Um = states("Xm", N), controls("Um", N)
+        Xmz = ca.reshape(V[index["Xm"]], nx, N)
+        Fm, Rm, _ = full_rates(Xm, Um, N)
+        z0, z1, f0, f1 = Xz[:, :-1], Xz[:, 1:], Fk[:, :-1], Fk[:, 1:]
+        eq(Xmz - (0.5 * (z0 + z1) + H / 8 * (f0 - f1)))
+        eq(z1 - z0 - H / 6 * (f0 + 4 * Fm + f1))
+        if nQ:
+            Qm = ca.reshape(V[index["Qm"]], nQ, N)
+            HQ = ca.repmat(h, nQ, 1)
+            r0, r1 = Rk[:, :-1], Rk[:, 1:]
+            eq(Qm - (0.5 * (Q[:, :-1] + Q[:, 1:]) + HQ / 8 * (r0 - r1)))
+            eq(Q[:, 1:] - Q[:, :-1] - HQ / 6 * (r0 + 4 * Rm + r1))
+        eq(fn["path"].map(N + 1)(X, U))
         eq(fn["path"].map(N)(Xm, Um))
-        Lm = fn["integrands"].map(N)(Xm, Um)
-        quad = (ca.sum2(Lk[:, :-1] + Lk[:, 1:]) + 4 * ca.sum2(Lm)) * (h / 6)
     else:
-        eq((X[:, 1:] - X[:, :-1] - h / 2 * (Fk[:, :-1] + Fk[:, 1:])) * inv_xs)
-        eq(path(X, U))
-        quad = (ca.sum2(Lk) - 0.5 * (Lk[:, 0] + Lk[:, -1])) * h
+        eq(Xz[:, 1:] - Xz[:, :-1] - H / 2 * (Fk[:, :-1] + Fk[:, 1:]))
+        if nQ:
+            HQ = ca.repmat(h, nQ, 1)
+            eq(Q[:, 1:] - Q[:, :-1] - HQ / 2 * (Rk[:, :-1] + Rk[:, 1:]))
+        eq(fn["path"].map(N + 1)(X, U))
+    if N > 1:
+        eq(h[1:] - h[:-1])
 
     # ------------------------------------------------------------- symmetry
     Mx, Mu = _mirror_matrix(model, nq, nm, na)
     itx = view.coordinate_names.index("pelvis_tx")
     keep = np.ones(nx, dtype=bool)
     keep[itx] = False
-    sym = ca.mtimes(ca.DM(Mx), X[:, 0]) - X[:, N]
-    eq(sym[np.flatnonzero(keep).tolist()] * ca.DM(1.0 / x_scale[keep]))
+    sym_x = ca.mtimes(ca.DM(Mx), X[:, 0]) - X[:, N]
+    eq(sym_x[np.flatnonzero(keep).tolist()] * ca.DM(1.0 / x_scale[keep]))
     ie = slice(nq, nu)  # excitations (muscle and torque), not qddot
     sym_u = ca.mtimes(ca.DM(Mu), U[:, 0]) - U[:, N]
     eq(sym_u[ie])
@@ -237,15 +294,18 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
     eq((X[itx, N] - X[itx, 0] - distance) / max(speed, 1e-9))
 
     # ------------------------------------------------------------- objectives
-    J = []
+    Jn: list[Any] = []
+    J: list[Any] = []
     for i, obj in enumerate(problem.objectives):
         if obj.kind == "terminal":
-            J.append(Lk[i, -1])
-        elif obj.per_distance:
-            J.append(quad[i] / distance)
-        else:
-            J.append(quad[i])
-    Jn = [(J[i] - utopia[i]) / span[i] for i in range(n_obj)]
+            Ji = Lk[i, -1]
+            J.append(Ji)
+            Jn.append((Ji - utopia[i]) / span[i])
+            continue
+        qi = Q[integral.index(i), N]  # integral of L_i / span_i
+        d = distance if obj.per_distance else 1.0
+        J.append(qi * span[i] / d)
+        Jn.append(qi / d - utopia[i] / span[i])
     t = V[index["t"]] if epigraph else None
     f, cons = scal.formulate(Jn, w, t)
     for c in cons:
@@ -256,36 +316,38 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
         # small, documented regularisation: mean squared scaled accelerations and
         # torque excitations, so that objectives that ignore them stay well posed
         Uz = ca.reshape(V[index["U"]], nu, N + 1)
-        qdd = Uz[:nq, :]
-        ett = Uz[nq + nm :, :]
-        f = f + regularization * (ca.sumsqr(qdd) / (nq * (N + 1)) + ca.sumsqr(ett) / (max(na, 1) * (N + 1)))
+        f = f + regularization * (ca.sumsqr(Uz[:nq, :]) / (nq * (N + 1))
+                                  + ca.sumsqr(Uz[nq + nm :, :]) / (max(na, 1) * (N + 1)))
 
     # ------------------------------------------------------------- bounds
-    lbx = np.zeros(n_var)
-    ubx = np.zeros(n_var)
+    lbx = np.full(n_var, -np.inf)
+    ubx = np.full(n_var, np.inf)
     xl, xu = (np.asarray(b, dtype=float) for b in x_bounds)
     ul, uu = (np.asarray(b, dtype=float) for b in u_bounds)
-    lbx[index["X"]] = np.tile(xl / x_scale, N + 1)
-    ubx[index["X"]] = np.tile(xu / x_scale, N + 1)
-    lbx[index["U"]] = np.tile(ul / u_scale, N + 1)
-    ubx[index["U"]] = np.tile(uu / u_scale, N + 1)
-    if hs:
-        lbx[index["Xm"]] = np.tile(xl / x_scale, N)
-        ubx[index["Xm"]] = np.tile(xu / x_scale, N)
-        lbx[index["Um"]] = np.tile(ul / u_scale, N)
-        ubx[index["Um"]] = np.tile(uu / u_scale, N)
-    # the half cycle starts at pelvis_tx = 0
+    for name, cols in (("X", N + 1), ("Xm", N)):
+        if name in index:
+            lbx[index[name]] = np.tile(xl / x_scale, cols)
+            ubx[index[name]] = np.tile(xu / x_scale, cols)
+    for name, cols in (("U", N + 1), ("Um", N)):
+        if name in index:
+            lbx[index[name]] = np.tile(ul / u_scale, cols)
+            ubx[index[name]] = np.tile(uu / u_scale, cols)
     first_tx = index["X"].start + itx
-    lbx[first_tx] = ubx[first_tx] = 0.0
-    lbx[index["T"]], ubx[index["T"]] = duration
-    if epigraph:
-        lbx[index["t"]], ubx[index["t"]] = -np.inf, np.inf
+    lbx[first_tx] = ubx[first_tx] = 0.0  # the half cycle starts at pelvis_tx = 0
+    if nQ:
+        q0 = np.arange(nQ) + index["Q"].start
+        lbx[q0] = ubx[q0] = 0.0  # accumulators start at 0
+    lbx[index["h"]] = duration[0] / N
+    ubx[index["h"]] = duration[1] / N
 
     nlp = {"x": V, "p": p, "f": f, "g": ca.vertcat(*g)}
     J_function = ca.Function("J", [V, p], [ca.vertcat(*J)], ["V", "p"], ["J"])
-    return Transcription(
+    tr = Transcription(
         nlp=nlp, N=N, scheme=scheme, nq=nq, nm=nm, na=na, nx=nx, nu=nu, n_obj=n_obj,
         epigraph=epigraph, x_scale=np.asarray(x_scale, float), u_scale=np.asarray(u_scale, float),
         lbx=lbx, ubx=ubx, lbg=np.concatenate(lbg), ubg=np.concatenate(ubg), n_var=n_var,
         index=index, J_function=J_function, speed=speed,
     )
+    tr.integral = integral
+    tr.integrands = fn["integrands"]
+    return tr

@@ -1,0 +1,83 @@
+"""Forward re-simulation of a collocated solution (an independent check).
+
+The collocation treats ``qddot`` as a control and imposes the inverse
+dynamics as constraints.  Here the same model runs the other way: explicit
+forward dynamics ``qddot = M(q)^-1 (tau + tau_contact - bias)`` driven by the
+optimal excitations (linear between mesh nodes, as the trapezoidal scheme
+assumes), integrated by CVODES from the optimal initial state.  If the
+transcription were wrong (a sign in the defects, a mis-scaled state), the
+re-simulated trajectory would leave the collocated one at once.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+__all__ = ["forward_dynamics_function", "resimulate"]
+
+
+def forward_dynamics_function(model: Any) -> Any:
+    """``f(x, e, e_torque) -> xdot`` with explicit skeleton dynamics."""
+    import casadi as ca
+
+    view = model.casadi_view()
+    nq, nm, na = view.nq, view.nm, view.na
+    x = ca.SX.sym("x", 2 * nq + nm + na)
+    e = ca.SX.sym("e", nm)
+    et = ca.SX.sym("e_torque", na)
+    q, qdot = x[:nq], x[nq : 2 * nq]
+    a, at = x[2 * nq : 2 * nq + nm], x[2 * nq + nm :]
+    tau = view.joint_torques(q, qdot, a, at)[0]
+    tau_contact = view.contact(q, qdot)[3]
+    M = view.mass_matrix(q)
+    bias = view.bias_forces(q, qdot)
+    qddot = ca.solve(M, tau + tau_contact - bias)
+    xdot = ca.vertcat(qdot, qddot, view.activation_dynamics(e, a),
+                      view.torque_activation_dynamics(et, at))
+    return ca.Function("forward", [x, e, et], [xdot], ["x", "e", "e_torque"], ["xdot"])
+
+
+def resimulate(model: Any, X: np.ndarray, U: np.ndarray, T: float, *,
+               restart: bool = False, rtol: float = 1e-8,
+               Um: np.ndarray | None = None) -> np.ndarray:
+    """States at the mesh nodes from forward integration of the controls in ``U``.
+
+    With ``restart``, every interval starts again from the collocated node (a
+    one-step check of the defects); otherwise the whole half cycle runs from
+    ``X[:, 0]``.  ``Um`` (Hermite-Simpson midpoint controls) makes the
+    controls linear node -> midpoint -> node instead of node -> node.
+    """
+    import casadi as ca
+
+    view = model.casadi_view()
+    nq, nm, na = view.nq, view.nm, view.na
+    f = forward_dynamics_function(model)
+    N = X.shape[1] - 1
+    h = T / N if Um is None else T / (2 * N)
+    x = ca.SX.sym("x", X.shape[0])
+    u0 = ca.SX.sym("u0", nm + na)
+    u1 = ca.SX.sym("u1", nm + na)
+    s = ca.SX.sym("s")  # time within the interval, in [0, h]
+    u = u0 + (u1 - u0) * s / h
+    ode = {"x": ca.vertcat(x, s), "p": ca.vertcat(u0, u1),
+           "ode": ca.vertcat(f(x, u[:nm], u[nm:]), 1.0)}
+    integ = ca.integrator("resim", "cvodes", ode, 0.0, h,
+                          {"reltol": rtol, "abstol": rtol, "max_num_steps": 100000})
+    exc = U[nq:, :]
+    out = np.zeros_like(X)
+    out[:, 0] = X[:, 0]
+    xk = X[:, 0]
+    for k in range(N):
+        xk = X[:, k] if restart else xk
+        if Um is None:
+            pieces = [(exc[:, k], exc[:, k + 1])]
+        else:
+            mid = Um[nq:, k]
+            pieces = [(exc[:, k], mid), (mid, exc[:, k + 1])]
+        for a, b in pieces:
+            res = integ(x0=np.append(xk, 0.0), p=np.concatenate([a, b]))
+            xk = np.asarray(res["xf"]).ravel()[:-1]
+        out[:, k + 1] = xk
+    return out
