@@ -21,14 +21,6 @@ __all__ = ["half_cycle_signals", "full_cycle", "build_trajectory", "gait_events"
 _DRIFTING = {("q", "pelvis_tx"), ("com", "x")}
 
 
-def _swap_label(label: str) -> str:
-    if label.endswith("_r"):
-        return label[:-2] + "_l"
-    if label.endswith("_l"):
-        return label[:-2] + "_r"
-    return label
-
-
 def half_cycle_signals(fn: dict[str, Any], X: np.ndarray, U: np.ndarray) -> dict[str, np.ndarray]:
     """Every named signal at the mesh nodes, as ``(channels, N+1)`` arrays."""
     outs = fn["signals"].map(X.shape[1])(X, U)
@@ -44,8 +36,8 @@ def mirror_signal(model: Any, name: str, labels: tuple[str, ...], value: np.ndar
         perm, sign = mir.perm_sign(name)
         out = sign[:, None] * value[perm]
     except KeyError:
-        perm = [labels.index(_swap_label(lab)) if _swap_label(lab) in labels else i
-                for i, lab in enumerate(labels)]
+        swapped = [mir.swap_name(lab) for lab in labels]
+        perm = [labels.index(s) if s in labels else i for i, s in enumerate(swapped)]
         out = value[perm]
     out = np.array(out, dtype=float)
     for i, lab in enumerate(labels):
