@@ -142,6 +142,7 @@ class Collocation(Solver):
         )
         base = {
             "print_time": False,
+            "record_time": True,
             "ipopt.print_level": self.print_level,
             "ipopt.sb": "yes",
             "ipopt.tol": self.tol,
@@ -162,7 +163,15 @@ class Collocation(Solver):
         import casadi as ca
 
         if built["warm"] is None:
+            cold = built["cold"]
             opts = dict(built["base"])
+            # reuse the cold instance's derivative functions: building them again
+            # (the SX Hessian) would cost as much as the first NLP build
+            opts.update({
+                "grad_f": cold.get_function("nlp_grad_f"),
+                "jac_g": cold.get_function("nlp_jac_g"),
+                "hess_lag": cold.get_function("nlp_hess_l"),
+            })
             opts.update({
                 "ipopt.warm_start_init_point": "yes",
                 "ipopt.warm_start_bound_push": 1e-6,

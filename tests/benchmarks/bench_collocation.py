@@ -1,0 +1,299 @@
+"""Cold and warm solve times of the collocation solver on one core (run on demand).
+
+    taskset -c 1 env OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
+        python tests/benchmarks/bench_collocation.py [--mesh-intervals 50] [--delta 0.1]
+
+Prints, for the study's walking problem (``studies/walking_collocation.toml``):
+
+1. the anchor solves (one weighted-sum solve of each raw objective), time and
+   IPOPT iterations each.  A study needs them once, for its normalisation
+   (they are stored in the study file); they are timed here only because the
+   walking solve needs their utopia and nadir points;
+2. the COLD solve: from reading the study file (``load_study_file`` +
+   ``build_study``) to the converged solution, with the study's weights and
+   the anchors' normalisation, the NLP build (transcription and IPOPT set-up,
+   where CasADi computes the SX Hessian) included and split from IPOPT's own
+   time;
+3. the WARM re-solve after a change of the weights by ``--delta`` (w_1 up by
+   delta, w_3..w_n down by delta/(n-2) each: [0.35, 0.25, 0.2, 0.2] from equal
+   weights), warm-started from the cold solution's primal and dual values, as
+   the study runner does from the nearest evaluated weights;
+4. the machine: CPU model, the cores this process may run on, versions.
+
+Targets printed beside the figures: cold < 60 s, warm < 10 s.
+
+``--profile FILE`` wraps the cold solve in cProfile (written to FILE, top
+entries printed); ``--print-level 5`` makes IPOPT print its iterations and its
+timing statistics (function evaluations against IPOPT's internals).
+"""
+
+from __future__ import annotations
+
+import os
+
+# One BLAS/OpenMP thread, as the study runner gives its workers; set before
+# numpy and CasADi are imported.
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import cProfile  # noqa: E402
+import datetime  # noqa: E402
+import glob  # noqa: E402
+import platform  # noqa: E402
+import pstats  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from dataclasses import replace  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+TARGET_COLD_S = 60.0
+TARGET_WARM_S = 10.0
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "?"
+
+
+def _ipopt_version(casadi_dir: str) -> str:
+    libs = sorted(glob.glob(os.path.join(casadi_dir, "libipopt.so.*.*")))
+    return libs[-1].rsplit("libipopt.so.", 1)[1] if libs else "? (bundled with CasADi)"
+
+
+def machine_facts() -> dict[str, str]:
+    import casadi as ca
+
+    try:
+        affinity = sorted(os.sched_getaffinity(0))
+    except AttributeError:
+        affinity = []
+    return {
+        "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
+        "cpu": _cpu_model(),
+        "cores (machine)": str(os.cpu_count()),
+        "cores (this process)": f"{len(affinity)} {affinity}",
+        "threads": " ".join(f"{v}={os.environ.get(v, '')}"
+                            for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "casadi": ca.__version__,
+        "ipopt": _ipopt_version(os.path.dirname(ca.__file__)),
+    }
+
+
+def load(study: Path, overrides: dict[str, Any]) -> Any:
+    """Read and build the study, with solver settings overridden from the command line."""
+    from paretogait.config import PluginSpec, load_study_file
+    from paretogait.runner import build_study
+
+    spec = load_study_file(study)
+    if overrides:
+        params = {**spec.solver.params, **overrides}
+        spec = spec.model_copy(update={"solver": PluginSpec(name=spec.solver.name, **params)})
+    return build_study(spec)
+
+
+def changed_weights(w: np.ndarray, delta: float) -> np.ndarray:
+    """``w`` with ``w_1 + delta`` and ``delta`` taken in equal parts from ``w_3..w_n``."""
+    n = w.size
+    out = w.copy()
+    out[0] += delta
+    rest = slice(2, n) if n > 2 else slice(1, n)
+    out[rest] -= delta / len(range(n)[rest])
+    if np.any(out < 0):
+        raise SystemExit(f"--delta {delta} gives negative weights {out.tolist()}")
+    return out
+
+
+def profiled_solve(solver: Any, *args: Any, **kwargs: Any) -> tuple[Any, dict[str, float], Any]:
+    """``solver.solve(...)`` under cProfile, and where its time went.
+
+    The solver's Python code makes a few hundred calls per solve, so the
+    profiler costs next to nothing here.  ``casadi`` is the time inside CasADi
+    Function calls (the IPOPT call, a few objective evaluations), ``setup``
+    the time creating IPOPT instances inside the solve (the warm-start one on
+    the first warm solve of a process).  The solver's own ``t_solver`` is not
+    used: CasADi records no timings with ``print_time`` off.
+    """
+    prof = cProfile.Profile()
+    prof.enable()
+    try:
+        res = solver.solve(*args, **kwargs)
+    finally:
+        prof.disable()
+    split = {"casadi": 0.0, "setup": 0.0}
+    for (path, _line_no, func), (_cc, _nc, _tt, ct, _callers) in pstats.Stats(prof).stats.items():
+        if func == "<built-in method casadi._casadi.Function_call>":
+            split["casadi"] += ct
+        elif func in ("_build", "_warm_solver") and "collocation" in path:
+            split["setup"] += ct
+    return res, split, prof
+
+
+def _target(value: float, target: float) -> str:
+    return f"(target < {target:.0f} s: {'met' if value < target else 'NOT met'})"
+
+
+def _line(label: str, res: Any, split: dict[str, float]) -> None:
+    it = res.iterations
+    print(f"  {label:<30} {res.wall_time:7.2f} s  {it:4d} it  IPOPT {split['casadi']:6.2f} s "
+          f"({1e3 * split['casadi'] / max(it, 1):.0f} ms/it)  {res.status}", flush=True)
+
+
+def anchors(solver: Any, problem: Any, seed: int) -> Any:
+    """The anchor solves (as the study runner does them) and their normalisation."""
+    from paretogait import registry
+    from paretogait.interfaces import Normalization
+    from paretogait.runner import weight_seed
+
+    n = problem.n_obj
+    ws = registry.create("scalarizations", "weighted_sum", {}, where="normalization")
+    anchor_problem = replace(problem, scalarization=ws, normalization=Normalization.identity(n),
+                             token=problem.token + ":anchor")
+    print("\n1. anchor solves (weighted sum, raw objectives; once per study, for the "
+          "normalisation; stored in the study file)")
+    t = time.perf_counter()
+    tr = solver.transcription(anchor_problem)
+    print(f"  {'NLP build (anchor NLP)':<30} {time.perf_counter() - t:7.2f} s  "
+          f"n_var {tr.n_var}, n_g {tr.lbg.size}")
+    F = []
+    names = problem.objective_names()
+    for i in range(n):
+        w = np.eye(n)[i]
+        res, split, _ = profiled_solve(solver, anchor_problem, w, seed=weight_seed(seed, w),
+                                       normalize=False)
+        _line(f"anchor {i} ({names[i]})", res, split)
+        if res.state != "COMPLETE":
+            raise SystemExit(f"anchor {i} failed: {res.message}")
+        F.append(np.asarray(res.F, dtype=float))
+    A = np.array(F)
+    return Normalization(utopia=A.min(axis=0), nadir=A.max(axis=0))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--study", type=Path, default=ROOT / "studies" / "walking_collocation.toml")
+    ap.add_argument("--mesh-intervals", type=int, default=50)
+    ap.add_argument("--scheme", choices=("trapezoidal", "hermite_simpson"), default=None,
+                    help="default: the study's")
+    ap.add_argument("--delta", type=float, default=0.1, help="weight change of the warm re-solve")
+    ap.add_argument("--print-level", type=int, default=None,
+                    help="IPOPT print level (5 adds its timing statistics)")
+    ap.add_argument("--profile", type=Path, default=None,
+                    help="write a cProfile of the cold solve to this file")
+    ap.add_argument("--utopia", type=float, nargs="+", default=None,
+                    help="skip the anchor solves: the normalisation's utopia (with --nadir), "
+                         "as printed by an earlier run")
+    ap.add_argument("--nadir", type=float, nargs="+", default=None)
+    args = ap.parse_args(argv)
+
+    from paretogait.cache import clear_worker_cache
+    from paretogait.interfaces import Normalization
+    from paretogait.runner import weight_seed
+
+    overrides: dict[str, Any] = {"mesh_intervals": args.mesh_intervals}
+    if args.scheme:
+        overrides["scheme"] = args.scheme
+    if args.print_level is not None:
+        overrides["print_level"] = args.print_level
+
+    print("machine")
+    for k, v in machine_facts().items():
+        print(f"  {k:<22} {v}")
+    try:
+        if len(os.sched_getaffinity(0)) > 1:
+            print("  WARNING: more than one core; run under `taskset -c <core>` for one-core figures")
+    except AttributeError:
+        pass
+
+    # ------------------------------------------------------------ anchors
+    b = load(args.study, overrides)
+    solver, problem = b.solver, b.problem
+    n = b.n_obj
+    seed = b.spec.study.seed
+    print(f"\nstudy {args.study} ({b.spec.study.name}): solver {solver.get_params()}")
+    if args.utopia is not None or args.nadir is not None:
+        if args.utopia is None or args.nadir is None or not len(args.utopia) == len(args.nadir) == n:
+            ap.error(f"--utopia and --nadir need {n} values each")
+        norm = Normalization(utopia=np.array(args.utopia), nadir=np.array(args.nadir))
+        print("\n1. anchor solves: skipped (--utopia/--nadir given)")
+    else:
+        norm = anchors(solver, problem, seed)
+    print(f"  utopia {' '.join(repr(float(x)) for x in norm.utopia)}\n"
+          f"  nadir  {' '.join(repr(float(x)) for x in norm.nadir)}")
+    del b, solver, problem
+
+    # ------------------------------------------------------------ cold solve
+    clear_worker_cache()  # the NLP build is part of a cold solve
+    # under --profile, the load and the NLP build are profiled too (their many
+    # Python calls make the profiler cost something there, so not by default)
+    build_prof = cProfile.Profile() if args.profile else None
+    t0 = time.perf_counter()
+    if build_prof:
+        build_prof.enable()
+    b = load(args.study, overrides)
+    b.problem.normalization = norm
+    t1 = time.perf_counter()
+    tr = b.solver.transcription(b.problem)  # transcription + nlpsol (SX Hessian)
+    if build_prof:
+        build_prof.disable()
+    t2 = time.perf_counter()
+    w0 = np.asarray(b.spec.search.params.get("weights", [[1.0 / n] * n])[0], dtype=float)
+    cold, split, solve_prof = profiled_solve(b.solver, b.problem, w0, seed=weight_seed(seed, w0))
+    t3 = time.perf_counter()
+    total = t3 - t0
+    t_ipopt = split["casadi"]
+    print(f"\n2. COLD solve, w = {w0.tolist()}, {b.spec.scalarization.name}, "
+          f"N = {tr.N} {tr.scheme}, n_var {tr.n_var}, n_g {tr.lbg.size}")
+    print(f"  {'total (file to solution)':<30} {total:7.2f} s  {cold.iterations:4d} it  "
+          f"{cold.status}  {_target(total, TARGET_COLD_S)}")
+    print(f"  {'  load + build_study':<30} {t1 - t0:7.2f} s")
+    print(f"  {'  NLP build (set-up)':<30} {t2 - t1:7.2f} s")
+    print(f"  {'  IPOPT':<30} {t_ipopt:7.2f} s  "
+          f"({1e3 * t_ipopt / max(cold.iterations, 1):.0f} ms per iteration)")
+    print(f"  {'  guess + trajectory (Python)':<30} {t3 - t2 - t_ipopt:7.2f} s")
+    if cold.state != "COMPLETE":
+        print(f"cold solve failed: {cold.message}")
+        return 1
+    print(f"  F_norm {np.round(cold.F_norm, 4).tolist()}, "
+          f"half cycle {cold.info.get('half_cycle_duration', float('nan')):.3f} s")
+
+    # ------------------------------------------------------------ warm solve
+    w1 = changed_weights(w0, args.delta)
+    warm, wsplit, _ = profiled_solve(b.solver, b.problem, w1, warm_start=cold,
+                                     seed=weight_seed(seed, w1))
+    print(f"\n3. WARM re-solve, w = {np.round(w1, 6).tolist()} "
+          f"(change {args.delta} from the cold weights), from the cold solution")
+    print(f"  {'total':<30} {warm.wall_time:7.2f} s  {warm.iterations:4d} it  {warm.status}  "
+          f"{_target(warm.wall_time, TARGET_WARM_S)}")
+    print(f"  {'  warm IPOPT instance set-up':<30} {wsplit['setup']:7.2f} s  "
+          f"(once per process: the first warm solve creates it)")
+    print(f"  {'  IPOPT':<30} {wsplit['casadi']:7.2f} s  "
+          f"({1e3 * wsplit['casadi'] / max(warm.iterations, 1):.0f} ms per iteration)")
+    print(f"  {'  warm solve without set-up':<30} {warm.wall_time - wsplit['setup']:7.2f} s  "
+          f"{_target(warm.wall_time - wsplit['setup'], TARGET_WARM_S)}")
+    if warm.state == "COMPLETE":
+        print(f"  F_norm {np.round(warm.F_norm, 4).tolist()}")
+
+    if build_prof:
+        stats = pstats.Stats(build_prof, stream=sys.stdout)
+        stats.add(solve_prof)
+        stats.dump_stats(str(args.profile))
+        print(f"\ncProfile of the cold solve (load, NLP build, solve) -> {args.profile}")
+        stats.sort_stats("tottime").print_stats(12)
+        stats.sort_stats("cumulative").print_stats(25)
+    return 0 if warm.state == "COMPLETE" else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
