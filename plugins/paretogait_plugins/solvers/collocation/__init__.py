@@ -156,8 +156,12 @@ class Collocation(Solver):
             "ipopt.print_timing_statistics": "yes" if self.print_level >= 5 else "no",
         }
         cold = ca.nlpsol("collocation", "ipopt", tr.nlp, base)
-        return {"tr": tr, "cold": cold, "base": base, "warm": None,
-                "fn": node_functions(problem)}
+        built = {"tr": tr, "cold": cold, "base": base, "warm": None,
+                 "fn": node_functions(problem)}
+        # a study warm-starts every solve after the first: build that instance
+        # now, with the set-up, from the cold instance's derivatives (~2 s)
+        self._warm_solver(built)
+        return built
 
     def _warm_solver(self, built: dict[str, Any]) -> Any:
         import casadi as ca
@@ -177,7 +181,9 @@ class Collocation(Solver):
                 "ipopt.warm_start_bound_push": 1e-6,
                 "ipopt.warm_start_slack_bound_push": 1e-6,
                 "ipopt.warm_start_mult_bound_push": 1e-6,
-                "ipopt.mu_init": 1e-4,
+                # start the barrier near the previous optimum: 19 instead of 69
+                # iterations after a change of weights of 0.1 (docs/benchmarks.md)
+                "ipopt.mu_init": 1e-6,
                 "ipopt.mu_strategy": "monotone",
             })
             built["warm"] = ca.nlpsol("collocation_warm", "ipopt", built["tr"].nlp, opts)

@@ -1,0 +1,22 @@
+"""Forward-simulation lower level (issue 5): seed 001's reflex FSM controller on gait2d's MuJoCo view.
+
+* :mod:`.parameters`: the named, bounded design vector (:class:`DesignSpace`).
+* :mod:`.controller`: :class:`ReflexController` (per-limb FSM, Table 1 laws, neural delays).
+* :mod:`.simulate`: :func:`simulate` (MuJoCo forward simulation with fall / numerical checks).
+"""
+
+from .controller import ReflexController, fsm_next
+from .parameters import DesignSpace, ParameterBoundsError, ParameterSpec, UncoveredMuscleError
+from .simulate import SimulationResult, default_initial_state, simulate
+
+__all__ = [
+    "DesignSpace",
+    "ParameterBoundsError",
+    "ParameterSpec",
+    "ReflexController",
+    "SimulationResult",
+    "UncoveredMuscleError",
+    "default_initial_state",
+    "fsm_next",
+    "simulate",
+]

@@ -1,0 +1,582 @@
+"""Reflex-based finite-state-machine controller of seed 001 (Dorn, Wang, Koltun & Delp), Table 1.
+
+Per limb a finite state machine with four states,
+
+    0 early stance -> 1 late stance -> 2 early swing -> 3 late swing -> 0 ...
+
+* stance <-> swing switches on foot contact: the foot is in contact when its
+  vertical ground reaction force exceeds ``contact_threshold`` (N); contact
+  made in either swing state -> early stance, contact lost in either stance
+  state -> early swing;
+* the halves switch on the sagittal distance ``d = x_ankle - x_com`` (m):
+  early -> late stance when ``d < fsm.d_late_stance`` (the ankle has passed
+  behind the centre of mass), early -> late swing when ``d > fsm.d_late_swing``
+  (the swing ankle has passed ahead of it).  Transitions only go forward.
+
+Control laws (Table 1; ``~F`` is the muscle force normalised by F_max,
+``~l`` the fibre length normalised by l_opt; ``[x]+ = max(x, 0)``; every
+sensed signal is delayed by the muscle's neural delay, Geyer & Herr 2010:
+5 ms hip muscles (ILPSO, GMAX, HAMS, RF), 10 ms knee (VAS, BFSH), 20 ms
+ankle (GAS, SOL, TA); the muscle's own delay also applies to the trunk, hip
+and knee angles its law reads):
+
+* constant:        e = c
+* force feedback:  e = c0 + G ~F(t - d)
+* stretch:         e = c0 + G [~l(t - d) - l_off]+
+* TA in stance:    e = c0 + G [~l_TA - l_off]+ + G_SOL ~F_SOL   (G_SOL <= 0, inhibition)
+* torso PD:        e = c0 + [s (kp (theta_ref - theta) - kd dtheta)]+, theta = pelvis_tilt +
+  lumbar_extension (positive = leaning back), s = +1 for the hip extensors
+  (GMAX, HAMS), -1 for the flexor (ILPSO)
+* hip PD (late swing): e = c0 + [s (kp (hip_ref - hip) - kd dhip)]+, s = +1 ILPSO, -1 GMAX
+* VAS stance: e = c0 + G ~F_VAS + kp (flex - knee_ref), flex = -knee_angle; not
+  rectified, so a knee straighter than ``knee_ref`` inhibits VAS (Geyer & Herr's
+  hyperextension term)
+* VAS late swing: e = c0 + kp (flex - knee_ref) + kd dflex
+* biceps_femoris_short_head (BFSH) is **not in Table 1** (seed 001's model has
+  no BFSH): this controller gives it a constant excitation in stance and a
+  separate constant in swing (two parameters), documented here as a project
+  choice.
+
+The sum is clipped to ``[e_min, 1]``.  Torque actuators: PD to a target
+posture with no delay, ``e = clip(kp (target - q) - kd qdot, -1, 1)``;
+each arm has a target for its ipsilateral leg's stance and one for its swing;
+the lumbar actuator has one target (it belongs to no leg).
+
+Parameters are shared by the two legs (symmetric controller).  The design
+vector is a :class:`~.parameters.DesignSpace` (``controller.space``).  A model
+muscle (or torque actuator) the table does not cover raises
+:class:`~.parameters.UncoveredMuscleError` at construction; an out-of-bounds
+parameter raises :class:`~.parameters.ParameterBoundsError`.
+
+Per step (:meth:`ReflexController.update`): fixed-size NumPy operations on
+preallocated arrays, no Python loop over muscles.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from .parameters import DesignSpace, ParameterSpec, UncoveredMuscleError
+
+__all__ = [
+    "STATES",
+    "EARLY_STANCE",
+    "LATE_STANCE",
+    "EARLY_SWING",
+    "LATE_SWING",
+    "LAW_TABLE",
+    "ABBREVIATIONS",
+    "NEURAL_DELAYS",
+    "fsm_next",
+    "ReflexController",
+]
+
+STATES = ("early_stance", "late_stance", "early_swing", "late_swing")
+EARLY_STANCE, LATE_STANCE, EARLY_SWING, LATE_SWING = 0, 1, 2, 3
+PHASES: dict[str, tuple[int, ...]] = {
+    "stance": (0, 1),
+    "swing": (2, 3),
+    "early_stance": (0,),
+    "late_stance": (1,),
+    "early_swing": (2,),
+    "late_swing": (3,),
+}
+
+ABBREVIATIONS = {
+    "iliopsoas": "ILPSO",
+    "gluteus_maximus": "GMAX",
+    "hamstrings": "HAMS",
+    "rectus_femoris": "RF",
+    "vasti": "VAS",
+    "gastrocnemius": "GAS",
+    "soleus": "SOL",
+    "tibialis_anterior": "TA",
+    "biceps_femoris_short_head": "BFSH",  # not in Table 1: project choice
+}
+
+#: Neural delays (s), Geyer & Herr 2010: hip 5 ms, knee 10 ms, ankle 20 ms.
+NEURAL_DELAYS = {
+    "iliopsoas": 0.005,
+    "gluteus_maximus": 0.005,
+    "hamstrings": 0.005,
+    "rectus_femoris": 0.005,
+    "vasti": 0.010,
+    "biceps_femoris_short_head": 0.010,
+    "gastrocnemius": 0.020,
+    "soleus": 0.020,
+    "tibialis_anterior": 0.020,
+}
+
+#: Table 1 of seed 001: muscle -> [(phase, law, options)], covering the 4 states once each.
+#: ``options['defaults']`` overrides a law's default parameter values.
+LAW_TABLE: dict[str, list[tuple[str, str, dict[str, Any]]]] = {
+    "iliopsoas": [
+        ("stance", "torso_pd", {"sign": -1.0}),
+        ("early_swing", "stretch", {"defaults": {"c0": 0.05, "G": 2.0, "l_off": 0.6}}),
+        ("late_swing", "hip_pd", {"sign": 1.0}),
+    ],
+    "gluteus_maximus": [
+        ("stance", "torso_pd", {"sign": 1.0}),
+        ("early_swing", "force", {"defaults": {"c0": 0.02, "G": 0.5}}),
+        ("late_swing", "hip_pd", {"sign": -1.0}),
+    ],
+    "hamstrings": [
+        ("stance", "torso_pd", {"sign": 1.0}),
+        ("swing", "force", {"defaults": {"c0": 0.02, "G": 0.6}}),
+    ],
+    "rectus_femoris": [
+        ("stance", "constant", {"defaults": {"c": 0.05}}),
+        ("swing", "constant", {"defaults": {"c": 0.05}}),
+    ],
+    "vasti": [
+        ("stance", "force_knee_p", {}),
+        ("early_swing", "constant", {"defaults": {"c": 0.02}}),
+        ("late_swing", "knee_pd", {}),
+    ],
+    "gastrocnemius": [
+        ("stance", "force", {"defaults": {"c0": 0.01, "G": 1.1}}),
+        ("swing", "constant", {"defaults": {"c": 0.02}}),
+    ],
+    "soleus": [
+        ("stance", "force", {"defaults": {"c0": 0.01, "G": 1.2}}),
+        ("swing", "constant", {"defaults": {"c": 0.02}}),
+    ],
+    "tibialis_anterior": [
+        ("stance", "stretch_force", {"source": "soleus"}),
+        ("swing", "stretch", {"defaults": {"c0": 0.01, "G": 1.1, "l_off": 0.71}}),
+    ],
+    "biceps_femoris_short_head": [  # not in Table 1 (see module docstring)
+        ("stance", "constant", {"defaults": {"c": 0.02}}),
+        ("swing", "constant", {"defaults": {"c": 0.05}}),
+    ],
+}
+
+#: Per-(muscle, state) parameter columns of the law array.
+COLS = (
+    "c", "g_force", "g_force2", "g_stretch", "l_off",
+    "kp_trunk", "kd_trunk", "trunk_ref", "sign_trunk",
+    "kp_hip", "kd_hip", "hip_ref", "sign_hip",
+    "kp_knee", "kd_knee", "knee_ref",
+)
+_C = {n: i for i, n in enumerate(COLS)}
+
+# law -> [(suffix, column, lower, upper, default, shared name or None)]
+_LAWS: dict[str, list[tuple[str, str, float, float, float, str | None]]] = {
+    "constant": [("c", "c", 0.0, 1.0, 0.05, None)],
+    "force": [("c0", "c", 0.0, 1.0, 0.01, None), ("G", "g_force", 0.0, 5.0, 1.0, None)],
+    "stretch": [
+        ("c0", "c", 0.0, 1.0, 0.01, None),
+        ("G", "g_stretch", 0.0, 10.0, 1.1, None),
+        ("l_off", "l_off", 0.3, 1.5, 0.71, None),
+    ],
+    "stretch_force": [
+        ("c0", "c", 0.0, 1.0, 0.01, None),
+        ("G", "g_stretch", 0.0, 10.0, 1.1, None),
+        ("l_off", "l_off", 0.3, 1.5, 0.71, None),
+        ("G_SOL", "g_force2", -5.0, 0.0, -0.3, None),
+    ],
+    "torso_pd": [
+        ("c0", "c", 0.0, 1.0, 0.05, None),
+        ("kp", "kp_trunk", 0.0, 10.0, 1.9, None),
+        ("kd", "kd_trunk", 0.0, 2.0, 0.25, None),
+        ("trunk_ref", "trunk_ref", -0.5, 0.5, -0.1, "trunk_ref"),
+    ],
+    "hip_pd": [
+        ("c0", "c", 0.0, 1.0, 0.02, None),
+        ("kp", "kp_hip", 0.0, 10.0, 1.5, None),
+        ("kd", "kd_hip", 0.0, 2.0, 0.2, None),
+        ("hip_ref", "hip_ref", -0.5, 1.2, 0.5, "hip_ref_late_swing"),
+    ],
+    "force_knee_p": [
+        ("c0", "c", 0.0, 1.0, 0.05, None),
+        ("G", "g_force", 0.0, 5.0, 1.15, None),
+        ("kp_knee", "kp_knee", 0.0, 10.0, 1.0, None),
+        ("knee_ref", "knee_ref", 0.0, 1.5, 0.15, None),
+    ],
+    "knee_pd": [
+        ("c0", "c", 0.0, 1.0, 0.02, None),
+        ("kp_knee", "kp_knee", 0.0, 10.0, 1.0, None),
+        ("kd_knee", "kd_knee", 0.0, 2.0, 0.1, None),
+        ("knee_ref", "knee_ref", 0.0, 1.5, 0.1, None),
+    ],
+}
+_FIXED = {"sign": {"torso_pd": "sign_trunk", "hip_pd": "sign_hip"}}
+
+_GLOBAL_SPECS = [
+    ParameterSpec("fsm.d_late_stance", -0.4, 0.4, 0.0, "early->late stance when x_ankle - x_com < this (m)"),
+    ParameterSpec("fsm.d_late_swing", -0.4, 0.4, 0.0, "early->late swing when x_ankle - x_com > this (m)"),
+    ParameterSpec("lumbar.kp", 0.0, 20.0, 3.0, "lumbar actuator P gain (excitation / rad)"),
+    ParameterSpec("lumbar.kd", 0.0, 5.0, 0.3, "lumbar actuator D gain (excitation s / rad)"),
+    ParameterSpec("lumbar.target", -0.5, 0.5, 0.0, "lumbar_extension target (rad)"),
+    ParameterSpec("arm.kp", 0.0, 20.0, 2.0, "arm actuator P gain"),
+    ParameterSpec("arm.kd", 0.0, 5.0, 0.2, "arm actuator D gain"),
+    ParameterSpec("arm.target_stance", -1.0, 1.5, -0.2, "arm_flex target while the ipsilateral leg is in stance"),
+    ParameterSpec("arm.target_swing", -1.0, 1.5, 0.2, "arm_flex target while the ipsilateral leg is in swing"),
+]
+
+
+def _check_table() -> None:
+    for mus, laws in LAW_TABLE.items():
+        states = [s for ph, _, _ in laws for s in PHASES[ph]]
+        if sorted(states) != [0, 1, 2, 3]:
+            raise AssertionError(f"LAW_TABLE[{mus!r}] does not cover the four states exactly once")
+
+
+_check_table()
+
+
+def fsm_next(
+    state: np.ndarray, contact: np.ndarray, d: np.ndarray, d_late_stance: float, d_late_swing: float
+) -> np.ndarray:
+    """Next FSM state per limb (vectorised): ``state`` ints, ``contact`` bools, ``d = x_ankle - x_com``."""
+    state = np.asarray(state)
+    contact = np.asarray(contact, dtype=bool)
+    d = np.asarray(d, dtype=float)
+    stance = state < EARLY_SWING
+    out = np.where(stance, np.where(contact, state, EARLY_SWING), np.where(contact, EARLY_STANCE, state))
+    out = np.where((out == EARLY_STANCE) & (state == EARLY_STANCE) & (d < d_late_stance), LATE_STANCE, out)
+    out = np.where((out == EARLY_SWING) & (state == EARLY_SWING) & (d > d_late_swing), LATE_SWING, out)
+    return out
+
+
+def _fsm_scalar(s: int, contact: bool, d: float, d_ls: float, d_lsw: float) -> int:
+    """Scalar twin of :func:`fsm_next` for one limb (the per-step fast path)."""
+    if s < EARLY_SWING:
+        if not contact:
+            return EARLY_SWING
+        return LATE_STANCE if (s == EARLY_STANCE and d < d_ls) else s
+    if contact:
+        return EARLY_STANCE
+    return LATE_SWING if (s == EARLY_SWING and d > d_lsw) else s
+
+
+def _initial_state(contact: np.ndarray, d: np.ndarray, d_ls: float, d_lsw: float) -> np.ndarray:
+    return np.where(
+        contact, np.where(d < d_ls, LATE_STANCE, EARLY_STANCE), np.where(d > d_lsw, LATE_SWING, EARLY_SWING)
+    )
+
+
+def _split(name: str) -> tuple[str, str]:
+    if name.endswith("_r") or name.endswith("_l"):
+        return name[:-2], name[-1]
+    raise UncoveredMuscleError(f"muscle {name!r}: no side suffix '_r'/'_l'; the reflex controller needs one")
+
+
+class ReflexController:
+    """Seed 001's per-limb FSM reflex controller for a planar model (see the module docstring).
+
+    Construct with :meth:`for_model` (gait2d) or directly from names.
+    ``coordinate_names`` must include pelvis_tilt, lumbar_extension,
+    hip_flexion_{r,l}, knee_angle_{r,l}.  ``update`` returns views of
+    preallocated arrays (``e``, ``e_torque``): copy them to keep them.
+    """
+
+    def __init__(
+        self,
+        muscle_names: Sequence[str],
+        max_forces: Sequence[float],
+        coordinate_names: Sequence[str],
+        torque_actuators: Mapping[str, str] | None = None,
+        *,
+        timestep: float,
+        params: np.ndarray | Mapping[str, float] | None = None,
+        contact_threshold: float = 20.0,
+        e_min: float = 0.01,
+    ) -> None:
+        self.muscle_names = list(muscle_names)
+        self.coordinate_names = list(coordinate_names)
+        self.torque_actuators = dict(torque_actuators or {})  # actuator name -> coordinate
+        self.timestep = float(timestep)
+        self.contact_threshold = float(contact_threshold)
+        self.e_min = float(e_min)
+        nm = self.nm = len(self.muscle_names)
+        if len(max_forces) != nm:
+            raise ValueError("max_forces must have one entry per muscle")
+        self._inv_fmax = 1.0 / np.asarray(max_forces, dtype=float)
+
+        # ---------------------------------------------------- muscles, legs
+        bases, sides = [], []
+        uncovered = []
+        for m in self.muscle_names:
+            b, s = _split(m)
+            if b not in LAW_TABLE:
+                uncovered.append(m)
+            bases.append(b)
+            sides.append(s)
+        if uncovered:
+            raise UncoveredMuscleError(
+                f"muscle(s) {uncovered} not covered by the reflex controller's law table "
+                f"(covered: {sorted(LAW_TABLE)})"
+            )
+        self.bases, self.sides = bases, sides
+        self.leg = np.array([0 if s == "r" else 1 for s in sides], dtype=np.intp)
+        idx = {m: i for i, m in enumerate(self.muscle_names)}
+
+        # ---------------------------------------------------- design space
+        space = DesignSpace([])
+        targets: list[tuple[int, int, int, int]] = []  # (param, muscle, state, column)
+        fixed = np.zeros((nm, 4, len(COLS)))
+        for base in dict.fromkeys(bases):
+            ab = ABBREVIATIONS[base]
+            for phase, law, opt in LAW_TABLE[base]:
+                dflt = opt.get("defaults", {})
+                for suffix, col, lo, hi, dv, shared in _LAWS[law]:
+                    name = shared or f"{ab}.{phase}.{suffix}"
+                    j = space.add(ParameterSpec(name, lo, hi, float(dflt.get(suffix, dv)), f"{base} {phase} {law}"))
+                    for side in ("r", "l"):
+                        i = idx.get(f"{base}_{side}")
+                        if i is None:
+                            continue
+                        for st in PHASES[phase]:
+                            targets.append((j, i, st, _C[col]))
+                if "sign" in opt:
+                    for side in ("r", "l"):
+                        i = idx.get(f"{base}_{side}")
+                        if i is not None:
+                            for st in PHASES[phase]:
+                                fixed[i, st, _C[_FIXED["sign"][law]]] = opt["sign"]
+        for spec in _GLOBAL_SPECS:
+            space.add(spec)
+        self.space = space
+        t = np.array(targets, dtype=np.intp).reshape(-1, 4)
+        self._tgt_param = t[:, 0]
+        self._tgt_flat = np.ravel_multi_index((t[:, 1], t[:, 2], t[:, 3]), fixed.shape)
+        self._fixed = fixed
+        self._P = fixed.copy()
+
+        # ---------------------------------------------------- delays, sensor buffer
+        dt = self.timestep
+        self.delay_steps = np.array([int(round(NEURAL_DELAYS[b] / dt)) for b in bases], dtype=np.intp)
+        self.nbuf = int(self.delay_steps.max()) + 1
+        ci = {c: i for i, c in enumerate(self.coordinate_names)}
+        need = ["pelvis_tilt", "lumbar_extension", "hip_flexion_r", "hip_flexion_l", "knee_angle_r", "knee_angle_l"]
+        missing = [c for c in need if c not in ci]
+        if missing:
+            raise ValueError(f"reflex controller: model lacks coordinates {missing}")
+        nq = len(self.coordinate_names)
+        # q-derived sensors: trunk angle, hip_r, hip_l, knee flexion r, l (= -knee_angle)
+        Mq = np.zeros((5, nq))
+        Mq[0, ci["pelvis_tilt"]] = Mq[0, ci["lumbar_extension"]] = 1.0
+        Mq[1, ci["hip_flexion_r"]] = Mq[2, ci["hip_flexion_l"]] = 1.0
+        Mq[3, ci["knee_angle_r"]] = Mq[4, ci["knee_angle_l"]] = -1.0
+        self._Mq = Mq
+        self._o_q = 2 * nm
+        self._o_qd = 2 * nm + 5
+        self.nsens = 2 * nm + 11
+        self._buf = np.zeros((self.nbuf, self.nsens))
+        self._buf[:, -1] = 1.0
+        self._buf_flat = self._buf.reshape(-1)
+        # Source of each muscle's second force signal (TA <- SOL of the same leg; otherwise itself, gain 0).
+        src2 = np.arange(nm)
+        for i, (b, s) in enumerate(zip(bases, sides)):
+            for phase, law, opt in LAW_TABLE[b]:
+                if "source" in opt:
+                    j = idx.get(f"{opt['source']}_{s}")
+                    if j is None:
+                        raise UncoveredMuscleError(
+                            f"muscle {self.muscle_names[i]!r}: its law needs {opt['source']}_{s}, absent from the model"
+                        )
+                    src2[i] = j
+        leg = self.leg
+        one = self.nsens - 1  # a buffer column that is always 1 (affine terms)
+        cols = np.stack(
+            [
+                np.full(nm, one),  # 0: constant 1
+                np.arange(nm),  # 1: own force
+                src2,  # 2: second force source
+                nm + np.arange(nm),  # 3: own fibre length
+                np.full(nm, self._o_q),  # 4: trunk angle
+                np.full(nm, self._o_qd),  # 5: trunk rate
+                self._o_q + 1 + leg,  # 6: hip
+                self._o_qd + 1 + leg,  # 7: hip rate
+                self._o_q + 3 + leg,  # 8: knee flexion
+                self._o_qd + 3 + leg,  # 9: knee flexion rate
+            ],
+            axis=1,
+        )
+        self._cols = cols
+        # flat gather indices into the ring buffer for each k mod nbuf: rows (k - delay) mod nbuf
+        kk = np.arange(self.nbuf)[:, None]
+        rows = np.mod(kk - self.delay_steps[None, :], self.nbuf)  # (nbuf, nm)
+        self._gidx = rows[:, :, None] * self.nsens + cols[None, :, :]  # (nbuf, nm, 10)
+        self._mrange = np.arange(nm)
+        self._g = np.zeros((nm, cols.shape[1]))
+        # Block-diagonal affine map (4 nm x 10 nm): u[grp * nm + i] = W[i, state_i, grp, :] . g[i, :]
+        ii, gg, jj = np.meshgrid(np.arange(nm), np.arange(4), np.arange(10), indexing="ij")
+        self._wb_rows, self._wb_cols = gg * nm + ii, ii * 10 + jj
+        self._Wbig = np.zeros((4 * nm, 10 * nm))
+        self._u = np.zeros(4 * nm)
+        self._u_rect = self._u[: 3 * nm]  # the rectified groups (stretch, torso PD, hip PD)
+        self._Ssum = np.tile(np.eye(nm), (1, 4))  # e = sum over the 4 groups
+
+        # ---------------------------------------------------- torque actuators
+        na = self.na = len(self.torque_actuators)
+        self.torque_names = list(self.torque_actuators)
+        self._t_coord = np.zeros(na, dtype=np.intp)
+        self._t_leg = np.full(na, -1, dtype=np.intp)
+        self._t_group = []
+        for k, (name, coord) in enumerate(self.torque_actuators.items()):
+            if coord not in ci:
+                raise ValueError(f"torque actuator {name!r}: unknown coordinate {coord!r}")
+            self._t_coord[k] = ci[coord]
+            if coord == "lumbar_extension":
+                self._t_group.append("lumbar")
+            elif coord in ("arm_flex_r", "arm_flex_l"):
+                self._t_group.append("arm")
+                self._t_leg[k] = 0 if coord.endswith("_r") else 1
+            else:
+                raise UncoveredMuscleError(
+                    f"torque actuator {name!r} (coordinate {coord!r}) is not covered by the reflex controller"
+                )
+        self._t_kp = np.zeros(na)
+        self._t_kd = np.zeros(na)
+        self._t_target = np.zeros((na, 2))  # [stance, swing]
+        nq = len(self.coordinate_names)
+        self._Kq = np.zeros((na, nq))
+        self._Kqd = np.zeros((na, nq))
+        self._t_bias = np.zeros(na)
+
+        # ---------------------------------------------------- outputs, state
+        self.e = np.zeros(nm)
+        self.e_torque = np.zeros(na)
+        self.state = np.zeros(2, dtype=np.intp)
+        self._sr = self._sl = 0
+        self._state_key: tuple[int, int] | None = None
+        self._k = 0
+        self.set_params(self.space.default if params is None else params)
+
+    # ------------------------------------------------------------ construction
+    @classmethod
+    def for_model(cls, model: Any, *, timestep: float, params: Any = None, **kw: Any) -> "ReflexController":
+        """From a gait2d model (``model.parameters()``: muscles, F_max, coordinates, torque actuators)."""
+        P = model.parameters()
+        return cls(
+            [m.name for m in P.muscles],
+            [m.max_isometric_force for m in P.muscles],
+            list(P.coordinates),
+            {a.name: a.coordinate for a in P.torque_actuators},
+            timestep=timestep,
+            params=params,
+            **kw,
+        )
+
+    # ------------------------------------------------------------ parameters
+    def set_params(self, params: np.ndarray | Mapping[str, float]) -> None:
+        """Set the design vector (array in ``space.names`` order, or a name -> value mapping over defaults)."""
+        x = self.space.vector(params) if isinstance(params, Mapping) else np.asarray(params, dtype=float)
+        x = self.space.check(x)
+        self.x = x.copy()
+        P = self._fixed.copy()
+        P.reshape(-1)[self._tgt_flat] = x[self._tgt_param]
+        self._P = P
+        c = {n: P[:, :, i] for n, i in _C.items()}  # (nm, 4 states)
+        W = np.zeros((self.nm, 4, 4, 10))  # muscle, FSM state, group, sensor (see update)
+        W[:, :, 0, 0] = -c["g_stretch"] * c["l_off"]  # stretch: [G l - G l_off]+  (G >= 0)
+        W[:, :, 0, 3] = c["g_stretch"]
+        st, sh = c["sign_trunk"], c["sign_hip"]
+        W[:, :, 1, 0] = st * c["kp_trunk"] * c["trunk_ref"]  # torso PD: [s (kp (ref - th) - kd dth)]+
+        W[:, :, 1, 4] = -st * c["kp_trunk"]
+        W[:, :, 1, 5] = -st * c["kd_trunk"]
+        W[:, :, 2, 0] = sh * c["kp_hip"] * c["hip_ref"]  # hip PD: [s (kp (ref - hip) - kd dhip)]+
+        W[:, :, 2, 6] = -sh * c["kp_hip"]
+        W[:, :, 2, 7] = -sh * c["kd_hip"]
+        W[:, :, 3, 0] = c["c"] - c["kp_knee"] * c["knee_ref"]  # linear: c + G F + G2 F2 + knee P/PD
+        W[:, :, 3, 1] = c["g_force"]
+        W[:, :, 3, 2] = c["g_force2"]
+        W[:, :, 3, 8] = c["kp_knee"]
+        W[:, :, 3, 9] = c["kd_knee"]
+        self._W = W
+        self._state_key = None  # forces the per-state tables to be rebuilt
+        g = self.space.index
+        self.d_late_stance = x[g["fsm.d_late_stance"]]
+        self.d_late_swing = x[g["fsm.d_late_swing"]]
+        for k, grp in enumerate(self._t_group):
+            self._t_kp[k] = x[g[f"{grp}.kp"]]
+            self._t_kd[k] = x[g[f"{grp}.kd"]]
+            if grp == "lumbar":
+                self._t_target[k] = x[g["lumbar.target"]]
+            else:
+                self._t_target[k] = (x[g["arm.target_stance"]], x[g["arm.target_swing"]])
+        self._Kq[:] = 0.0
+        self._Kqd[:] = 0.0
+        self._Kq[np.arange(self.na), self._t_coord] = -self._t_kp
+        self._Kqd[np.arange(self.na), self._t_coord] = -self._t_kd
+
+    # ------------------------------------------------------------ run
+    def reset(self) -> None:
+        """Forget history and FSM state; the next ``update`` initialises them."""
+        self._k = 0
+        self._state_key = None
+
+    def update(
+        self,
+        F: np.ndarray,
+        lMtilde: np.ndarray,
+        q: np.ndarray,
+        qdot: np.ndarray,
+        grf_y: np.ndarray,
+        d_ankle_com: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """One control step: sensors at time ``t_k`` -> (excitations e, torque excitations).
+
+        ``F`` muscle forces (N), ``lMtilde`` normalised fibre lengths, ``q``/``qdot`` in
+        ``coordinate_names`` order, ``grf_y`` vertical GRF per leg [r, l] (N),
+        ``d_ankle_com`` = x_ankle - x_com per leg [r, l] (m).
+        """
+        nm = self.nm
+        k = self._k
+        r = k % self.nbuf
+        row = self._buf[r]
+        np.multiply(F, self._inv_fmax, out=row[:nm])
+        row[nm : 2 * nm] = lMtilde
+        o_q, o_qd = self._o_q, self._o_qd
+        np.dot(self._Mq, q, out=row[o_q : o_q + 5])
+        np.dot(self._Mq, qdot, out=row[o_qd : o_qd + 5])
+        th = self.contact_threshold
+        cr, cl = grf_y[0] > th, grf_y[1] > th
+        dr, dl = d_ankle_com[0], d_ankle_com[1]
+        if k == 0:
+            self._buf[:] = row  # constant history before t_0
+            st = _initial_state(np.array([cr, cl]), np.array([dr, dl]), self.d_late_stance, self.d_late_swing)
+            sr, sl = int(st[0]), int(st[1])
+        else:
+            sr = _fsm_scalar(self._sr, cr, dr, self.d_late_stance, self.d_late_swing)
+            sl = _fsm_scalar(self._sl, cl, dl, self.d_late_stance, self.d_late_swing)
+        if sr != self._sr or sl != self._sl or self._state_key is None:
+            self._on_transition(sr, sl)
+        # delayed sensors (one gather), affine pre-activations per group, rectify, sum, clip
+        g = self._g
+        np.take(self._buf_flat, self._gidx[r], out=g)
+        u = self._u
+        np.dot(self._Wbig, g.reshape(-1), out=u)
+        np.maximum(self._u_rect, 0.0, out=self._u_rect)
+        e = self.e
+        np.dot(self._Ssum, u, out=e)
+        np.maximum(e, self.e_min, out=e)
+        np.minimum(e, 1.0, out=e)
+        # torque actuators: e = clip(kp (target - q) - kd qdot, -1, 1), target by ipsilateral leg state
+        if self.na:
+            et = self.e_torque
+            np.dot(self._Kq, q, out=et)
+            et += self._Kqd @ qdot
+            et += self._t_bias
+            np.maximum(et, -1.0, out=et)
+            np.minimum(et, 1.0, out=et)
+        self._k = k + 1
+        return e, self.e_torque
+
+    def _on_transition(self, sr: int, sl: int) -> None:
+        """Rebuild the per-state tables (only when a limb changes state)."""
+        self._sr, self._sl = sr, sl
+        self.state = np.array([sr, sl], dtype=np.intp)
+        self._state_key = (sr, sl)
+        self._Wbig[self._wb_rows, self._wb_cols] = self._W[self._mrange, self.state[self.leg]]
+        if self.na:
+            col = np.where(self._t_leg >= 0, self.state[np.maximum(self._t_leg, 0)] >= EARLY_SWING, 0)
+            self._t_bias = self._t_kp * self._t_target[np.arange(self.na), col]
+
+    @property
+    def state_names(self) -> list[str]:
+        return [STATES[s] for s in self.state]

@@ -1,0 +1,349 @@
+"""Forward simulation of gait2d (MuJoCo view) driven by the reflex controller.
+
+:func:`simulate` never raises once the simulation has started: it stops early
+and reports a status instead,
+
+* ``"completed"``: ran the full ``duration``;
+* ``"fall_pelvis_height"``: ``pelvis_ty`` below ``min_pelvis_height`` (m);
+* ``"fall_trunk_angle"``: ``|pelvis_tilt + lumbar_extension|`` above ``max_trunk_angle`` (rad);
+* ``"numerical_nan"``: a non-finite q, qdot or muscle activation (also a non-finite initial state);
+* ``"numerical_warning"``: MuJoCo raised a warning (bad qacc/qpos/qvel, e.g. its
+  automatic reset after divergence; contact/constraint buffer full);
+* ``"error"``: any other exception in the loop (message in ``result.message``).
+
+Invalid *inputs* (a controller parameter out of bounds, a muscle the law
+table does not cover) raise before the simulation starts, with an error
+naming the parameter / muscle.
+
+Timing conventions.  At step k the controller reads the state at ``t_k``
+(q, qdot, fibre lengths), the muscle forces of the previous step (the
+:class:`~paretogait_plugins.models.gait2d.mjcf_view.Simulator` computes F at
+the start of each step) and the contacts, ankle and centre-of-mass positions
+of MuJoCo's last forward pass (the start of the previous step): a lag of one
+step (1-2 ms), small against the 5-20 ms neural delays.  The arrays hold the
+state at ``t_k`` and the excitations applied over ``[t_k, t_k+1)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+import numpy as np
+
+from .controller import ReflexController
+
+__all__ = ["SimulationResult", "ReflexSimulation", "simulate", "default_initial_state"]
+
+STATUSES = (
+    "completed",
+    "fall_pelvis_height",
+    "fall_trunk_angle",
+    "numerical_nan",
+    "numerical_warning",
+    "error",
+)
+
+
+@dataclass
+class SimulationResult:
+    """Trajectory-like arrays (one row per completed step) and the outcome."""
+
+    time: np.ndarray
+    q: np.ndarray
+    qdot: np.ndarray
+    a: np.ndarray
+    e: np.ndarray
+    a_torque: np.ndarray
+    e_torque: np.ndarray
+    F: np.ndarray
+    grf_r: np.ndarray
+    grf_l: np.ndarray
+    fsm_state: np.ndarray
+    status: str
+    time_reached: float
+    distance: float
+    message: str = ""
+    coordinate_names: list[str] = field(default_factory=list)
+    muscle_names: list[str] = field(default_factory=list)
+    torque_actuator_names: list[str] = field(default_factory=list)
+
+    @property
+    def completed(self) -> bool:
+        return self.status == "completed"
+
+    @property
+    def mean_speed(self) -> float:
+        return self.distance / self.time_reached if self.time_reached > 0 else 0.0
+
+
+def default_initial_state(model: Any, *, speed: float = 1.3) -> dict[str, np.ndarray]:
+    """A mid-stride posture (right leg forward) with the lowest contact sphere on the ground.
+
+    Returns ``{"q", "qdot", "a", "a_torque"}`` in the model's coordinate / muscle order;
+    the pelvis moves forward at ``speed`` (m/s).
+    """
+    P = model.parameters()
+    c = list(P.coordinates)
+    q = np.zeros(len(c))
+    for name, v in {
+        "hip_flexion_r": 0.35,
+        "knee_angle_r": -0.1,
+        "ankle_angle_r": 0.0,
+        "hip_flexion_l": -0.2,
+        "knee_angle_l": -0.3,
+        "ankle_angle_l": -0.1,
+        "lumbar_extension": -0.05,
+    }.items():
+        q[c.index(name)] = v
+    kin = model.casadi_view().functions["kinematics"]
+    sphere_pos = np.asarray(kin(q)[1])
+    radii = np.array([s.radius for s in P.spheres])
+    q[c.index("pelvis_ty")] = -float(np.min(sphere_pos[1] - radii)) + 0.002
+    qdot = np.zeros(len(c))
+    qdot[c.index("pelvis_tx")] = speed
+    return {"q": q, "qdot": qdot, "a": np.full(len(P.muscles), 0.05), "a_torque": np.zeros(len(P.torque_actuators))}
+
+
+class ReflexSimulation:
+    """A reusable MuJoCo simulator + sensor functions for one model and time step.
+
+    ``timestep`` other than the parameter file's builds a private MuJoCo view
+    (the model's cached view is never modified).
+    """
+
+    def __init__(self, model: Any, *, timestep: float | None = None) -> None:
+        import casadi as ca
+        import mujoco
+
+        from paretogait_plugins.models.gait2d.mjcf_view import MujocoView
+
+        self.model = model
+        base = model.mujoco_view()
+        if timestep is None or math.isclose(timestep, base.model.opt.timestep, rel_tol=0, abs_tol=1e-12):
+            self.view = base
+        else:
+            self.view = MujocoView(model.parameters(), model.casadi_view())
+            self.view.model.opt.timestep = float(timestep)
+        self.timestep = float(self.view.model.opt.timestep)
+        P = model.parameters()
+        self.params = P
+        self.coordinate_names = list(P.coordinates)
+        self.muscle_names = [m.name for m in P.muscles]
+        self.torque_names = [a.name for a in P.torque_actuators]
+        nq, nm = len(self.coordinate_names), len(self.muscle_names)
+        self.nq, self.nm = nq, nm
+        m = self.view.model
+        self._qpos_idx = np.array([m.jnt_qposadr[m.joint(c).id] for c in self.view.coordinate_names], dtype=np.intp)
+        self._dof_idx = np.array([m.jnt_dofadr[m.joint(c).id] for c in self.view.coordinate_names], dtype=np.intp)
+        self._ours = np.array([P.coordinate_index(c) for c in self.view.coordinate_names], dtype=np.intp)
+        self._foot = np.array([m.body("foot_r").id, m.body("foot_l").id], dtype=np.intp)
+        self._root = m.body("pelvis").id
+        # geom id -> 0 (right foot) / 1 (left foot) / -1
+        self._geom_side = np.full(m.ngeom, -1, dtype=np.intp)
+        for gid, side in self.view.sphere_side.items():
+            self._geom_side[gid] = 0 if side == "r" else 1
+        # Normalised fibre lengths lMtilde(q) (rigid tendon: depends on q only), zero-copy CasADi buffer.
+        qs = ca.SX.sym("q", nq)
+        mf = model.casadi_view().functions["muscle_forces"]
+        lM = mf(qs, ca.DM.zeros(nq), ca.DM.zeros(nm))[1]
+        self._lm_fun = ca.Function("lMtilde", [qs], [lM])
+        self._q = np.zeros(nq)
+        self._lM = np.zeros(nm)
+        buf, self._lm_eval = self._lm_fun.buffer()
+        buf.set_arg(0, memoryview(self._q))
+        buf.set_res(0, memoryview(self._lM))
+        self._lm_buf = buf
+        self.sim = self.view.simulator()
+        self._f6 = np.zeros(6)
+        self._mj_contact_force = mujoco.mj_contactForce
+        W = mujoco.mjtWarning
+        self._warnings = [
+            int(W.mjWARN_BADQACC),
+            int(W.mjWARN_BADQPOS),
+            int(W.mjWARN_BADQVEL),
+            int(W.mjWARN_BADCTRL),
+            int(W.mjWARN_CONTACTFULL),
+            int(W.mjWARN_CNSTRFULL),
+        ]
+        self._warning_names = {int(w): W(w).name for w in self._warnings}
+        self._warnings = np.array(self._warnings, dtype=np.intp)
+
+    # ------------------------------------------------------------ sensors
+    def foot_grf(self, out: np.ndarray) -> np.ndarray:
+        """World-frame GRF [[Fx_r, Fy_r], [Fx_l, Fy_l]] (N) on the feet into ``out`` (2x2)."""
+        d = self.sim.data
+        out[:] = 0.0
+        side = self._geom_side
+        f6 = self._f6
+        for i in range(d.ncon):
+            con = d.contact[i]
+            g1, g2 = con.geom1, con.geom2
+            s = side[g1]
+            sign = -1.0
+            if s < 0:
+                s = side[g2]
+                sign = 1.0
+                if s < 0:
+                    continue
+            self._mj_contact_force(self.view.model, d, i, f6)
+            fr = con.frame  # rows: normal, tangent1, tangent2 (world frame)
+            out[s, 0] += sign * (fr[0] * f6[0] + fr[3] * f6[1] + fr[6] * f6[2])
+            out[s, 1] += sign * (fr[2] * f6[0] + fr[5] * f6[1] + fr[8] * f6[2])
+        return out
+
+    def warning_counts(self) -> np.ndarray:
+        return self.sim.data.warning.number[self._warnings]
+
+    # ------------------------------------------------------------ run
+    def run(
+        self,
+        controller: ReflexController,
+        *,
+        duration: float,
+        initial_state: Mapping[str, Any],
+        min_pelvis_height: float = 0.6,
+        max_trunk_angle: float = 1.0,
+    ) -> SimulationResult:
+        """Run ``controller`` from ``initial_state`` for ``duration`` s; never raises (see the module doc)."""
+        with np.errstate(all="ignore"):  # divergence is reported as a status, not as NumPy warnings
+            return self._run(controller, duration, initial_state, min_pelvis_height, max_trunk_angle)
+
+    def _run(
+        self,
+        controller: ReflexController,
+        duration: float,
+        initial_state: Mapping[str, Any],
+        min_pelvis_height: float,
+        max_trunk_angle: float,
+    ) -> SimulationResult:
+        dt = self.timestep
+        n = int(round(duration / dt))
+        nq, nm, na = self.nq, self.nm, len(self.torque_names)
+        T = np.arange(n) * dt
+        Q, QD = np.zeros((n, nq)), np.zeros((n, nq))
+        A, E, FF = np.zeros((n, nm)), np.zeros((n, nm)), np.zeros((n, nm))
+        AT, ET = np.zeros((n, na)), np.zeros((n, na))
+        GRF = np.zeros((n, 2, 2))
+        ST = np.zeros((n, 2), dtype=np.int8)
+        status, message, k = "completed", "", 0
+        c = self.coordinate_names
+        i_ty, i_tilt, i_lum = c.index("pelvis_ty"), c.index("pelvis_tilt"), c.index("lumbar_extension")
+        i_tx = c.index("pelvis_tx")
+        sim = self.sim
+        d = sim.data
+        grf = np.zeros((2, 2))
+        dx = np.zeros(2)
+        q, qd = self._q, np.zeros(nq)
+        ours, qpi, dfi = self._ours, self._qpos_idx, self._dof_idx
+        ol = list(ours)
+        a_ty, a_tilt, a_lum = (int(qpi[ol.index(i)]) for i in (i_ty, i_tilt, i_lum))
+        qpos = d.qpos
+        try:
+            q0 = np.asarray(initial_state["q"], dtype=float)
+            qd0 = np.asarray(initial_state.get("qdot", np.zeros(nq)), dtype=float)
+            a0 = initial_state.get("a")
+            at0 = initial_state.get("a_torque")
+            if not (np.all(np.isfinite(q0)) and np.all(np.isfinite(qd0))):
+                raise FloatingPointError("non-finite initial state")
+            sim.reset(q0, qd0, a0, at0)
+            sim.F = self.view.applied_forces(d.qpos, d.qvel, sim.a)[1]
+            controller.reset()
+            w0 = self.warning_counts()
+            q[:] = q0
+            for k in range(n):
+                q[ours] = d.qpos[qpi]
+                qd[ours] = d.qvel[dfi]
+                self._lm_eval()
+                self.foot_grf(grf)
+                np.subtract(d.xpos[self._foot, 0], d.subtree_com[self._root, 0], out=dx)
+                e, et = controller.update(sim.F, self._lM, q, qd, grf[:, 1], dx)
+                Q[k], QD[k], A[k], E[k], FF[k] = q, qd, sim.a, e, sim.F
+                AT[k], ET[k], GRF[k], ST[k] = d.act, et, grf, controller.state
+                sim.step(e, et)
+                if not math.isfinite(d.qpos.sum() + d.qvel.sum() + sim.a.sum()):
+                    status, message = "numerical_nan", f"non-finite state after step {k}"
+                    k += 1
+                    break
+                w = self.warning_counts()
+                if (w > w0).any():
+                    names = [self._warning_names[self._warnings[j]] for j in np.flatnonzero(w > w0)]
+                    status, message = "numerical_warning", f"MuJoCo warning(s) {names} at step {k}"
+                    k += 1
+                    break
+                q_ty = qpos[a_ty]
+                trunk = qpos[a_tilt] + qpos[a_lum]
+                if q_ty < min_pelvis_height:
+                    status, message = "fall_pelvis_height", f"pelvis_ty {q_ty:.3f} m < {min_pelvis_height} m"
+                    k += 1
+                    break
+                if abs(trunk) > max_trunk_angle:
+                    status, message = "fall_trunk_angle", f"|trunk angle| {abs(trunk):.3f} rad > {max_trunk_angle} rad"
+                    k += 1
+                    break
+            else:
+                k = n
+        except FloatingPointError as exc:
+            status, message, k = "numerical_nan", str(exc), 0
+        except Exception as exc:  # never raise from the simulation loop
+            status, message = "error", f"{type(exc).__name__}: {exc}"
+        steps = k
+        Qs = Q[:steps]
+        distance = float(Qs[-1, i_tx] - Qs[0, i_tx]) if steps else 0.0
+        return SimulationResult(
+            time=T[:steps],
+            q=Qs,
+            qdot=QD[:steps],
+            a=A[:steps],
+            e=E[:steps],
+            a_torque=AT[:steps],
+            e_torque=ET[:steps],
+            F=FF[:steps],
+            grf_r=GRF[:steps, 0],
+            grf_l=GRF[:steps, 1],
+            fsm_state=ST[:steps],
+            status=status,
+            time_reached=steps * dt,
+            distance=distance if math.isfinite(distance) else 0.0,
+            message=message,
+            coordinate_names=list(c),
+            muscle_names=list(self.muscle_names),
+            torque_actuator_names=list(self.torque_names),
+        )
+
+
+def simulate(
+    model: Any,
+    params: np.ndarray | Mapping[str, float] | None = None,
+    *,
+    duration: float,
+    timestep: float | None = None,
+    initial_state: Mapping[str, Any] | None = None,
+    min_pelvis_height: float = 0.6,
+    max_trunk_angle: float = 1.0,
+    controller_options: Mapping[str, Any] | None = None,
+    simulation: ReflexSimulation | None = None,
+) -> tuple[SimulationResult, str]:
+    """Simulate ``model`` (gait2d) under the reflex controller with design vector ``params``.
+
+    ``params``: array in ``ReflexController.space.names`` order, a name -> value
+    mapping over the defaults, or ``None`` (defaults).  ``timestep`` (s):
+    ``None`` uses the parameter file's MuJoCo time step.  ``initial_state``:
+    ``{"q", "qdot", "a", "a_torque"}`` (``None``: :func:`default_initial_state`).
+    ``simulation``: a :class:`ReflexSimulation` to reuse (saves the view set-up).
+
+    Returns ``(result, result.status)``.  Raises only for invalid inputs
+    (parameter out of bounds, uncovered muscle), before simulating.
+    """
+    sim = simulation or ReflexSimulation(model, timestep=timestep)
+    ctrl = ReflexController.for_model(model, timestep=sim.timestep, params=params, **dict(controller_options or {}))
+    state = initial_state if initial_state is not None else default_initial_state(model)
+    res = sim.run(
+        ctrl,
+        duration=duration,
+        initial_state=state,
+        min_pelvis_height=min_pelvis_height,
+        max_trunk_angle=max_trunk_angle,
+    )
+    return res, res.status

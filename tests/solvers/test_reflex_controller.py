@@ -1,0 +1,306 @@
+"""Reflex FSM controller (seed 001, Table 1) and its MuJoCo forward simulation (issue 5, first layer)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from paretogait_plugins.solvers.reflex import (
+    ParameterBoundsError,
+    ReflexController,
+    UncoveredMuscleError,
+    fsm_next,
+    simulate,
+)
+from paretogait_plugins.solvers.reflex.controller import (
+    EARLY_STANCE,
+    EARLY_SWING,
+    LATE_STANCE,
+    LATE_SWING,
+    _fsm_scalar,
+)
+from paretogait_plugins.solvers.reflex.simulate import ReflexSimulation, default_initial_state
+
+DT = 0.001
+BASES = [
+    "hamstrings", "biceps_femoris_short_head", "gluteus_maximus", "iliopsoas", "rectus_femoris",
+    "vasti", "gastrocnemius", "soleus", "tibialis_anterior",
+]
+MUSCLES = [f"{b}_{s}" for s in ("r", "l") for b in BASES]
+COORDS = [
+    "pelvis_tx", "pelvis_ty", "pelvis_tilt", "lumbar_extension", "hip_flexion_r", "knee_angle_r",
+    "ankle_angle_r", "hip_flexion_l", "knee_angle_l", "ankle_angle_l", "arm_flex_r", "arm_flex_l",
+]
+TORQUES = {"lumbar_extension": "lumbar_extension", "arm_flex_r": "arm_flex_r", "arm_flex_l": "arm_flex_l"}
+FMAX = np.linspace(800.0, 5000.0, len(MUSCLES))
+NM, NQ = len(MUSCLES), len(COORDS)
+
+
+def make(params=None, **kw):
+    return ReflexController(MUSCLES, FMAX, COORDS, TORQUES, timestep=DT, params=params, **kw)
+
+
+def zeros_params(c, keep=()):
+    """All muscle-law parameters at their lower bound (0 where allowed) except ``keep``."""
+    x = c.space.default.copy()
+    for i, n in enumerate(c.space.names):
+        if n.split(".")[0] in {"ILPSO", "GMAX", "HAMS", "RF", "VAS", "GAS", "SOL", "TA", "BFSH"} and n not in keep:
+            x[i] = max(c.space.specs[i].lower, min(0.0, c.space.specs[i].upper))
+    return x
+
+
+def step(c, F=None, lM=None, q=None, qd=None, grf=(500.0, 500.0), d=(0.1, 0.1)):
+    return c.update(
+        np.zeros(NM) if F is None else F,
+        np.ones(NM) if lM is None else lM,
+        np.zeros(NQ) if q is None else q,
+        np.zeros(NQ) if qd is None else qd,
+        np.asarray(grf, float),
+        np.asarray(d, float),
+    )
+
+
+# ------------------------------------------------------------------ FSM
+def test_fsm_transitions_synthetic():
+    dls, dlsw = 0.0, 0.05
+    s = np.array([EARLY_STANCE, LATE_STANCE, EARLY_SWING, LATE_SWING])
+    # contact kept, ankle ahead of the COM: stance stays early; swing states jump to early stance
+    assert list(fsm_next(s, [1, 1, 1, 1], [0.2] * 4, dls, dlsw)) == [EARLY_STANCE, LATE_STANCE, EARLY_STANCE, EARLY_STANCE]
+    # contact kept, ankle behind the COM: early -> late stance
+    assert fsm_next(np.array([EARLY_STANCE]), [1], [-0.01], dls, dlsw)[0] == LATE_STANCE
+    # contact lost from either stance state -> early swing (whatever d)
+    assert list(fsm_next(s[:2], [0, 0], [-0.3, 0.3], dls, dlsw)) == [EARLY_SWING, EARLY_SWING]
+    # swing: early -> late when the ankle passes ahead of the COM by more than d_late_swing
+    assert fsm_next(np.array([EARLY_SWING]), [0], [0.04], dls, dlsw)[0] == EARLY_SWING
+    assert fsm_next(np.array([EARLY_SWING]), [0], [0.06], dls, dlsw)[0] == LATE_SWING
+    # only forward transitions: late swing does not go back, late stance does not go back
+    assert fsm_next(np.array([LATE_SWING]), [0], [-0.5], dls, dlsw)[0] == LATE_SWING
+    assert fsm_next(np.array([LATE_STANCE]), [1], [0.5], dls, dlsw)[0] == LATE_STANCE
+    # the scalar fast path agrees with the vectorised function
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        st, ct, dd = int(rng.integers(4)), bool(rng.integers(2)), float(rng.normal(0, 0.1))
+        assert _fsm_scalar(st, ct, dd, dls, dlsw) == fsm_next(np.array([st]), [ct], [dd], dls, dlsw)[0]
+
+
+def test_controller_cycles_through_states_from_contact_and_distance():
+    c = make({"fsm.d_late_stance": 0.0, "fsm.d_late_swing": 0.0})
+    th = c.contact_threshold
+    seq = [  # (grf_r, d_r) -> expected right-leg state
+        ((2 * th, 0.2), EARLY_STANCE),
+        ((2 * th, 0.05), EARLY_STANCE),
+        ((2 * th, -0.05), LATE_STANCE),
+        ((0.5 * th, -0.2), EARLY_SWING),  # vertical GRF below the threshold = no contact
+        ((0.0, -0.01), EARLY_SWING),
+        ((0.0, 0.01), LATE_SWING),
+        ((2 * th, 0.2), EARLY_STANCE),
+    ]
+    for (gy, d), want in seq:
+        step(c, grf=(gy, 0.0), d=(d, -0.3))
+        assert c.state[0] == want, (gy, d, c.state_names)
+    assert c.state_names[0] == "early_stance"
+
+
+# ------------------------------------------------------------------ laws
+def idx(name):
+    return MUSCLES.index(name)
+
+
+def test_force_feedback_proportional_to_force_delayed_20_steps():
+    c0 = make()
+    keep = {"GAS.stance.G", "GAS.stance.c0"}
+    x = zeros_params(c0, keep)
+    x[c0.space.index["GAS.stance.G"]] = 0.8
+    x[c0.space.index["GAS.stance.c0"]] = 0.05
+    c = make(x)
+    i = idx("gastrocnemius_r")
+    assert c.delay_steps[i] == 20  # ankle muscle: 20 ms at 1 ms
+    rng = np.random.default_rng(1)
+    Ft = rng.uniform(0.05, 0.9, 200)  # normalised force history
+    out = []
+    for k in range(200):
+        F = np.zeros(NM)
+        F[i] = Ft[k] * FMAX[i]
+        e, _ = step(c, F=F, grf=(500.0, 0.0), d=(0.3, -0.3))  # right leg in early stance throughout
+        out.append(e[i])
+    out = np.array(out)
+    assert np.allclose(out[20:], 0.05 + 0.8 * Ft[:-20])
+    assert np.allclose(out[:20], 0.05 + 0.8 * Ft[0])  # constant history before t0
+    # other delays: hip 5 steps, knee 10 steps
+    assert c.delay_steps[idx("gluteus_maximus_r")] == 5 and c.delay_steps[idx("vasti_l")] == 10
+
+
+def test_delay_of_k_steps_for_stretch_feedback():
+    c0 = make()
+    x = zeros_params(c0, {"ILPSO.early_swing.G", "ILPSO.early_swing.l_off"})
+    x[c0.space.index["ILPSO.early_swing.G"]] = 2.0
+    x[c0.space.index["ILPSO.early_swing.l_off"]] = 0.9
+    c = make(x)
+    i = idx("iliopsoas_l")
+    kdel = int(c.delay_steps[i])
+    assert kdel == 5
+    lm_hist = 0.8 + 0.01 * np.arange(60)  # crosses l_off = 0.9 at k = 10
+    es = []
+    for k in range(60):
+        lM = np.ones(NM)
+        lM[i] = lm_hist[k]
+        e, _ = step(c, lM=lM, grf=(500.0, 0.0), d=(0.3, -0.3))  # left leg: early swing
+        assert c.state[1] == EARLY_SWING
+        es.append(e[i])
+    es = np.array(es)
+    want = np.clip(2.0 * np.maximum(lm_hist[: 60 - kdel] - 0.9, 0.0), c.e_min, 1.0)
+    assert np.allclose(es[kdel:], want)
+
+
+def test_constant_torso_pd_knee_and_ta_laws():
+    c0 = make()
+    sp = c0.space.index
+    x = zeros_params(c0, {"RF.stance.c", "GMAX.stance.kp", "GMAX.stance.kd", "ILPSO.stance.kp",
+                          "VAS.stance.kp_knee", "VAS.stance.knee_ref", "TA.stance.G_SOL", "TA.stance.c0"})
+    x[sp["RF.stance.c"]] = 0.33
+    x[sp["GMAX.stance.kp"]], x[sp["GMAX.stance.kd"]] = 2.0, 0.5
+    x[sp["ILPSO.stance.kp"]] = 3.0
+    x[sp["trunk_ref"]] = 0.0
+    x[sp["VAS.stance.kp_knee"]], x[sp["VAS.stance.knee_ref"]] = 1.5, 0.2
+    x[sp["TA.stance.c0"]], x[sp["TA.stance.G_SOL"]] = 0.5, -1.0
+    c = make(x)
+    q = np.zeros(NQ)
+    qd = np.zeros(NQ)
+    q[COORDS.index("pelvis_tilt")] = -0.1  # trunk leaning 0.1 rad forward
+    qd[COORDS.index("pelvis_tilt")] = -0.2
+    q[COORDS.index("knee_angle_r")] = -0.6  # 0.6 rad of knee flexion
+    F = np.zeros(NM)
+    F[idx("soleus_r")] = 0.25 * FMAX[idx("soleus_r")]
+    for _ in range(30):  # past every delay
+        e, _ = step(c, F=F, q=q, qd=qd, grf=(500.0, 500.0), d=(0.3, 0.3))
+    assert c.state_names == ["early_stance", "early_stance"]
+    assert e[idx("rectus_femoris_r")] == pytest.approx(0.33)
+    assert e[idx("gluteus_maximus_r")] == pytest.approx(2.0 * 0.1 + 0.5 * 0.2)  # extensor on forward lean
+    assert e[idx("iliopsoas_r")] == pytest.approx(c.e_min)  # flexor: rectified to 0 -> e_min
+    assert e[idx("vasti_r")] == pytest.approx(1.5 * (0.6 - 0.2))
+    assert e[idx("vasti_l")] == pytest.approx(c.e_min)  # straight knee: inhibited (not rectified) -> e_min
+    assert e[idx("tibialis_anterior_r")] == pytest.approx(0.5 - 0.25)  # SOL force inhibits TA
+    assert e[idx("tibialis_anterior_l")] == pytest.approx(0.5)
+
+
+def test_torque_actuators_pd_to_stance_and_swing_targets():
+    c = make({"arm.kp": 2.0, "arm.kd": 0.0, "arm.target_stance": -0.2, "arm.target_swing": 0.3,
+              "lumbar.kp": 1.0, "lumbar.kd": 0.5, "lumbar.target": 0.1})
+    qd = np.zeros(NQ)
+    qd[COORDS.index("lumbar_extension")] = 0.2
+    _, et = step(c, qd=qd, grf=(500.0, 0.0), d=(0.3, -0.3))  # right stance, left swing
+    assert et == pytest.approx([1.0 * 0.1 - 0.5 * 0.2, 2.0 * (-0.2), 2.0 * 0.3])
+
+
+# ------------------------------------------------------------------ errors
+def test_parameter_out_of_bounds_names_it():
+    c = make()
+    with pytest.raises(ParameterBoundsError, match=r"GAS\.stance\.G"):
+        make({"GAS.stance.G": 99.0})
+    x = c.space.default.copy()
+    x[c.space.index["fsm.d_late_swing"]] = np.nan
+    with pytest.raises(ParameterBoundsError, match=r"fsm\.d_late_swing"):
+        c.set_params(x)
+    with pytest.raises(ParameterBoundsError, match="entries"):
+        c.set_params(x[:-1])
+    with pytest.raises(KeyError, match="nope"):
+        make({"nope": 1.0})
+    assert len(c.space) == len(set(c.space.names))
+    assert np.all(c.space.lower <= c.space.default) and np.all(c.space.default <= c.space.upper)
+
+
+def test_uncovered_muscle_error_names_it():
+    with pytest.raises(UncoveredMuscleError, match="adductor_longus_r"):
+        ReflexController(MUSCLES + ["adductor_longus_r"], np.r_[FMAX, 1000.0], COORDS, TORQUES, timestep=DT)
+    with pytest.raises(UncoveredMuscleError, match="wrist"):
+        ReflexController(MUSCLES, FMAX, COORDS + ["wrist"], {"wrist_act": "wrist"}, timestep=DT)
+
+
+# ------------------------------------------------------------------ simulation
+@pytest.fixture(scope="module")
+def gait2d():
+    from paretogait_plugins.models.gait2d import Gait2D
+
+    return Gait2D()
+
+
+@pytest.fixture(scope="module")
+def rsim(gait2d):
+    return ReflexSimulation(gait2d)
+
+
+def test_one_second_simulation_default_parameters(gait2d, rsim):
+    res, status = simulate(gait2d, None, duration=1.0, simulation=rsim)
+    assert status in ("completed", "fall_pelvis_height", "fall_trunk_angle")
+    assert status == res.status
+    n = len(res.time)
+    assert 0 < res.time_reached <= 1.0 + 1e-9
+    if status == "completed":
+        assert res.time_reached == pytest.approx(1.0)
+    for arr, w in ((res.q, 12), (res.qdot, 12), (res.a, 18), (res.e, 18), (res.F, 18), (res.grf_r, 2), (res.grf_l, 2)):
+        assert arr.shape == (n, w) and np.all(np.isfinite(arr))
+    assert np.isfinite(res.distance)
+    assert np.all((res.e >= 0.01 - 1e-12) & (res.e <= 1.0))
+    assert res.grf_r[:, 1].max() > 0.0 or res.grf_l[:, 1].max() > 0.0
+    print(f"\n1 s default-parameter simulation: status={status} t={res.time_reached:.3f} s "
+          f"distance={res.distance:.3f} m {res.message}")
+
+
+def test_nan_initial_state_reports_numerical_problem(gait2d, rsim):
+    st = default_initial_state(gait2d)
+    st["q"] = st["q"].copy()
+    st["q"][5] = np.nan
+    res, status = simulate(gait2d, None, duration=0.1, initial_state=st, simulation=rsim)
+    assert status == "numerical_nan" and res.time_reached == 0.0 and len(res.time) == 0
+
+
+def test_diverging_state_reports_numerical_problem(gait2d, rsim):
+    st = default_initial_state(gait2d)
+    st["qdot"] = st["qdot"].copy()
+    st["qdot"][4] = 1e30  # a hip velocity that blows the integration up
+    res, status = simulate(gait2d, None, duration=0.2, initial_state=st, simulation=rsim)
+    assert status in ("numerical_nan", "numerical_warning", "fall_pelvis_height", "fall_trunk_angle"), res.message
+    assert res.time_reached < 0.2
+
+
+def test_bad_parameters_raise_before_simulating(gait2d, rsim):
+    with pytest.raises(ParameterBoundsError, match=r"SOL\.stance\.G"):
+        simulate(gait2d, {"SOL.stance.G": -1.0}, duration=0.1, simulation=rsim)
+
+
+def test_per_step_cost_printed(gait2d, rsim):
+    """Measured, not asserted: controller update vs MuJoCo step (+ muscle forces) vs the whole loop."""
+    c = ReflexController.for_model(gait2d, timestep=rsim.timestep)
+    F, lM, q, qd = np.full(NM, 300.0), np.ones(NM), np.zeros(NQ), np.zeros(NQ)
+    grf, d = np.array([500.0, 0.0]), np.array([0.1, -0.2])
+    c.update(F, lM, q, qd, grf, d)
+    n = 5000
+    t = time.perf_counter()
+    for _ in range(n):
+        c.update(F, lM, q, qd, grf, d)
+    ctrl = (time.perf_counter() - t) / n * 1e6
+    import mujoco
+
+    st = default_initial_state(gait2d)
+    sim = rsim.sim
+    sim.reset(st["q"], st["qdot"], st["a"], st["a_torque"])
+    e, et = np.full(NM, 0.05), np.zeros(3)
+    t = time.perf_counter()
+    for _ in range(500):
+        sim.step(e, et)
+    sstep = (time.perf_counter() - t) / 500 * 1e6
+    sim.reset(st["q"], st["qdot"], st["a"], st["a_torque"])
+    t = time.perf_counter()
+    for _ in range(500):
+        mujoco.mj_step(sim.model, sim.data)
+    bare = (time.perf_counter() - t) / 500 * 1e6
+    t = time.perf_counter()
+    res, _ = simulate(gait2d, None, duration=0.5, simulation=rsim)
+    loop = (time.perf_counter() - t) / max(len(res.time), 1) * 1e6
+    print(
+        f"\nper step (dt={rsim.timestep * 1e3:g} ms): controller.update {ctrl:.1f} us; "
+        f"Simulator.step (CasADi muscle forces + mj_step) {sstep:.1f} us; bare mj_step {bare:.1f} us; "
+        f"whole simulate loop {loop:.1f} us/step (real-time factor {rsim.timestep * 1e6 / loop:.1f})"
+    )
