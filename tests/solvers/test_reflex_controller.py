@@ -256,7 +256,8 @@ def test_nan_initial_state_reports_numerical_problem(gait2d, rsim):
     assert status == "numerical_nan" and res.time_reached == 0.0 and len(res.time) == 0
 
 
-def test_diverging_state_reports_numerical_problem(gait2d, rsim):
+def test_diverging_state_reports_numerical_problem(gait2d, rsim, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo appends its warning to ./MUJOCO_LOG.TXT
     st = default_initial_state(gait2d)
     st["qdot"] = st["qdot"].copy()
     st["qdot"][4] = 1e30  # a hip velocity that blows the integration up
