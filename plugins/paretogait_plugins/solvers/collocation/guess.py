@@ -31,6 +31,32 @@ def standing_height(model: Any, q: np.ndarray) -> float:
     return float(-np.min(np.asarray(spheres)[1] - radii))
 
 
+def _flight_shaped_height(standing: np.ndarray, reference: Any, N: int) -> np.ndarray:
+    """Pelvis height of a running guess: lower under load, a bump in flight.
+
+    Only for references with a flight phase (both feet below 0.05 BW at some
+    point of the half cycle); otherwise the standing height minus 1 cm is
+    kept.  With the constant height a running guess keeps a foot in the
+    ground all cycle, and IPOPT crept (170 iterations, not converged in
+    335 s); with this shape the same problem converged in 120-190 iterations
+    (15-24 s) (measured 2026-12-13, docs/collocation.md).
+    """
+    if "grf_vertical" not in reference:
+        return standing - 0.01
+    pct = np.linspace(0.0, 50.0, N + 1)
+    curve = reference.get("grf_vertical")
+    load = np.asarray(curve.resample(pct).mean) + np.asarray(curve.resample(pct + 50.0).mean)
+    flight = load < 0.05
+    if not flight.any():
+        return standing - 0.01
+    ty = standing - 0.005 - 0.02 * load / load.max()
+    idx = np.flatnonzero(flight)
+    a, z = max(idx[0] - 1, 0), min(idx[-1] + 1, N)
+    s = (np.arange(a, z + 1) - a) / max(z - a, 1)
+    ty[a : z + 1] = ty[a] + (ty[z] - ty[a]) * s + 0.03 * 4 * s * (1 - s)
+    return ty
+
+
 def initial_guess(kind: str, model: Any, *, N: int, speed: float, T: float, seed: int = 0,
                   reference: Any = None) -> tuple[np.ndarray, np.ndarray]:
     """States ``X (nx, N+1)`` and controls ``U (nu, N+1)`` of an initial guess."""
@@ -65,6 +91,8 @@ def initial_guess(kind: str, model: Any, *, N: int, speed: float, T: float, seed
         a = np.clip(a + rng.uniform(-0.05, 0.15, size=(nm, 1)), 0.02, 1.0) * np.ones((1, N + 1))
     ity = names.index("pelvis_ty")
     q[ity] = np.array([standing_height(model, q[:, k]) for k in range(N + 1)]) - 0.01
+    if kind == "reference":
+        q[ity] = _flight_shaped_height(q[ity] + 0.01, reference, N)
     qdot = np.gradient(q, t, axis=1) if N > 1 else np.zeros_like(q)
     qdot[names.index("pelvis_tx")] = speed
     qddot = np.gradient(qdot, t, axis=1) if N > 1 else np.zeros_like(q)
