@@ -109,9 +109,8 @@ class ModelContract(PluginContract):
         sig = plugin.signals()
         for quantity, ref in plugin.reference_maps().items():
             assert ref.quantity == quantity
-            assert ref.signal in sig or ref.signal not in sig and ref.signal, quantity
-            if ref.signal in sig:
-                assert ref.channel in sig[ref.signal].labels, (quantity, ref.channel)
+            assert ref.signal in sig, (quantity, ref.signal)
+            assert ref.channel in sig[ref.signal].labels, (quantity, ref.channel)
             assert np.isfinite(ref.scale) and ref.scale != 0
 
 

@@ -25,7 +25,7 @@ from paretogait.interfaces import Problem, Solver
 from paretogait.records import SolveResult
 
 from .guess import GUESSES, initial_guess
-from .transcription import SCHEMES, Transcription, build_transcription, node_functions
+from .transcription import SCHEMES, Transcription, build_transcription
 
 __all__ = ["Collocation"]
 
@@ -156,8 +156,7 @@ class Collocation(Solver):
             "ipopt.print_timing_statistics": "yes" if self.print_level >= 5 else "no",
         }
         cold = ca.nlpsol("collocation", "ipopt", tr.nlp, base)
-        built = {"tr": tr, "cold": cold, "base": base, "warm": None,
-                 "fn": node_functions(problem)}
+        built = {"tr": tr, "cold": cold, "base": base, "warm": None}
         # a study warm-starts every solve after the first: build that instance
         # now, with the set-up, from the cold instance's derivatives (~2 s)
         self._warm_solver(built)
@@ -261,7 +260,7 @@ class Collocation(Solver):
             return SolveResult.failed(f"IPOPT: {status}", status=status, iterations=iters)
         parts = tr.unpack(V)
         J = np.asarray(tr.J_function(V, p)).ravel()
-        traj, events = build_trajectory(problem.model, built["fn"], parts["X"], parts["U"],
+        traj, events = build_trajectory(problem.model, tr.fn, parts["X"], parts["U"],
                                         float(parts["T"][0]), float(self.speed),
                                         contact_threshold=self.contact_threshold)
         info = dict(events)

@@ -105,7 +105,8 @@ def build_trajectory(model: Any, fn: dict[str, Any], X: np.ndarray, U: np.ndarra
     for name, value in full.items():
         drift = np.array([2 * distance if (name, lab) in _DRIFTING else 0.0 for lab in labels[name]])
         cycle[name] = resample_cycle(t_full, value, events["heel_strike_time"], percent, drift)
-    depth = np.asarray(fn["contact"].map(N + 1)(X[: model.casadi_view().nq], X[model.casadi_view().nq : 2 * model.casadi_view().nq])[4])
+    nq = model.casadi_view().nq
+    depth = np.asarray(fn["contact"].map(N + 1)(X[:nq], X[nq : 2 * nq])[4])
     events["max_penetration"] = float(max(depth.max(), 0.0))
     fyc = cycle["grf_r"][labels["grf_r"].index("Fy")] / model.weight
     events["peak_vertical_grf_bw"] = float(fyc.max())

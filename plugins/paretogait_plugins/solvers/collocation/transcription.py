@@ -64,7 +64,8 @@ class Transcription:
     J_function: Any = None
     speed: float = 0.0
     integral: list[int] = field(default_factory=list)
-    integrands: Any = None
+    #: the per-node Functions of :func:`node_functions` the NLP was built from
+    fn: dict[str, Any] = field(default_factory=dict)
 
     @property
     def n_mid(self) -> int:
@@ -113,9 +114,10 @@ class Transcription:
         h = parts["h"]
         n = self.n_obj
         span = np.asarray(p, dtype=float)[2 * n :][self.integral][:, None]
-        L = np.asarray(self.integrands.map(self.N + 1)(parts["X"], parts["U"]))[self.integral] / span
+        integrands = self.fn["integrands"]
+        L = np.asarray(integrands.map(self.N + 1)(parts["X"], parts["U"]))[self.integral] / span
         if self.n_mid:
-            Lm = np.asarray(self.integrands.map(self.N)(parts["Xm"], parts["Um"]))[self.integral] / span
+            Lm = np.asarray(integrands.map(self.N)(parts["Xm"], parts["Um"]))[self.integral] / span
             inc = h[None, :] / 6 * (L[:, :-1] + 4 * Lm + L[:, 1:])
         else:
             inc = h[None, :] / 2 * (L[:, :-1] + L[:, 1:])
@@ -342,12 +344,9 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
 
     nlp = {"x": V, "p": p, "f": f, "g": ca.vertcat(*g)}
     J_function = ca.Function("J", [V, p], [ca.vertcat(*J)], ["V", "p"], ["J"])
-    tr = Transcription(
+    return Transcription(
         nlp=nlp, N=N, scheme=scheme, nq=nq, nm=nm, na=na, nx=nx, nu=nu, n_obj=n_obj,
         epigraph=epigraph, x_scale=np.asarray(x_scale, float), u_scale=np.asarray(u_scale, float),
         lbx=lbx, ubx=ubx, lbg=np.concatenate(lbg), ubg=np.concatenate(ubg), n_var=n_var,
-        index=index, J_function=J_function, speed=speed,
+        index=index, J_function=J_function, speed=speed, integral=integral, fn=fn,
     )
-    tr.integral = integral
-    tr.integrands = fn["integrands"]
-    return tr
