@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 
 import numpy as np
 import pytest
@@ -269,39 +268,3 @@ def test_diverging_state_reports_numerical_problem(gait2d, rsim, tmp_path, monke
 def test_bad_parameters_raise_before_simulating(gait2d, rsim):
     with pytest.raises(ParameterBoundsError, match=r"SOL\.stance\.G"):
         simulate(gait2d, {"SOL.stance.G": -1.0}, duration=0.1, simulation=rsim)
-
-
-def test_per_step_cost_printed(gait2d, rsim):
-    """Measured, not asserted: controller update vs MuJoCo step (+ muscle forces) vs the whole loop."""
-    c = ReflexController.for_model(gait2d, timestep=rsim.timestep)
-    F, lM, q, qd = np.full(NM, 300.0), np.ones(NM), np.zeros(NQ), np.zeros(NQ)
-    grf, d = np.array([500.0, 0.0]), np.array([0.1, -0.2])
-    c.update(F, lM, q, qd, grf, d)
-    n = 5000
-    t = time.perf_counter()
-    for _ in range(n):
-        c.update(F, lM, q, qd, grf, d)
-    ctrl = (time.perf_counter() - t) / n * 1e6
-    import mujoco
-
-    st = default_initial_state(gait2d)
-    sim = rsim.sim
-    sim.reset(st["q"], st["qdot"], st["a"], st["a_torque"])
-    e, et = np.full(NM, 0.05), np.zeros(3)
-    t = time.perf_counter()
-    for _ in range(500):
-        sim.step(e, et)
-    sstep = (time.perf_counter() - t) / 500 * 1e6
-    sim.reset(st["q"], st["qdot"], st["a"], st["a_torque"])
-    t = time.perf_counter()
-    for _ in range(500):
-        mujoco.mj_step(sim.model, sim.data)
-    bare = (time.perf_counter() - t) / 500 * 1e6
-    t = time.perf_counter()
-    res, _ = simulate(gait2d, None, duration=0.5, simulation=rsim)
-    loop = (time.perf_counter() - t) / max(len(res.time), 1) * 1e6
-    print(
-        f"\nper step (dt={rsim.timestep * 1e3:g} ms): controller.update {ctrl:.1f} us; "
-        f"Simulator.step (CasADi muscle forces + mj_step) {sstep:.1f} us; bare mj_step {bare:.1f} us; "
-        f"whole simulate loop {loop:.1f} us/step (real-time factor {rsim.timestep * 1e6 / loop:.1f})"
-    )

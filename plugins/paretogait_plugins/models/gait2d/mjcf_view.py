@@ -156,6 +156,14 @@ def build_mjcf(params: Parameters, *, locked: dict[str, float] | None = None) ->
                 f'biastype="none" ctrllimited="true" ctrlrange="-1 1"/>'
             )
         out("  </actuator>")
+    # Net contact force on each foot (MuJoCo's contact sensor): what the
+    # compiled forward simulation reads as the foot's GRF.
+    feet = [b.name for b in P.bodies if b.name.startswith("foot_")]
+    if feet:
+        out("  <sensor>")
+        for f in feet:
+            out(f'    <contact name="grf_{f}" body1="{f}" data="force" reduce="netforce" num="1"/>')
+        out("  </sensor>")
     out("</mujoco>")
     return "\n".join(lines) + "\n"
 

@@ -36,6 +36,11 @@ from .controller import ReflexController
 
 __all__ = ["SimulationResult", "ReflexSimulation", "simulate", "default_initial_state"]
 
+#: ``"compiled"``: the Numba loop of :mod:`.kernel` (default, ~20x faster);
+#: ``"python"``: the readable NumPy loop over :class:`~.controller.ReflexController`
+#: (the reference the compiled one is tested against).
+ENGINES = ("compiled", "python")
+
 STATUSES = (
     "completed",
     "fall_pelvis_height",
@@ -106,6 +111,52 @@ def default_initial_state(model: Any, *, speed: float = 1.3) -> dict[str, np.nda
     return {"q": q, "qdot": qdot, "a": np.full(len(P.muscles), 0.05), "a_torque": np.zeros(len(P.torque_actuators))}
 
 
+def _initial(state: Mapping[str, Any], nq: int) -> tuple[np.ndarray, np.ndarray, Any, Any]:
+    q0 = np.asarray(state["q"], dtype=float)
+    qd0 = np.asarray(state.get("qdot", np.zeros(nq)), dtype=float)
+    if q0.shape != (nq,) or qd0.shape != (nq,):
+        raise ValueError(f"initial q and qdot must have {nq} entries; got {q0.shape} and {qd0.shape}")
+    if not (np.all(np.isfinite(q0)) and np.all(np.isfinite(qd0))):
+        raise FloatingPointError("non-finite initial state")
+    return q0, qd0, state.get("a"), state.get("a_torque")
+
+
+class _Buffers:
+    """Preallocated per-step output arrays (one row per step)."""
+
+    def __init__(self, n: int, nq: int, nm: int, na: int) -> None:
+        self.Q, self.QD = np.zeros((n, nq)), np.zeros((n, nq))
+        self.A, self.E, self.F = np.zeros((n, nm)), np.zeros((n, nm)), np.zeros((n, nm))
+        self.AT, self.ET = np.zeros((n, na)), np.zeros((n, na))
+        self.GRF = np.zeros((n, 2, 2))
+        self.ST = np.zeros((n, 2), dtype=np.int64)
+
+    def result(self, rs: "ReflexSimulation", steps: int, dt: float, status: str, message: str) -> SimulationResult:
+        i_tx = rs.coordinate_names.index("pelvis_tx")
+        Qs = self.Q[:steps]
+        distance = float(Qs[-1, i_tx] - Qs[0, i_tx]) if steps else 0.0
+        return SimulationResult(
+            time=np.arange(steps) * dt,
+            q=Qs,
+            qdot=self.QD[:steps],
+            a=self.A[:steps],
+            e=self.E[:steps],
+            a_torque=self.AT[:steps],
+            e_torque=self.ET[:steps],
+            F=self.F[:steps],
+            grf_r=self.GRF[:steps, 0],
+            grf_l=self.GRF[:steps, 1],
+            fsm_state=self.ST[:steps],
+            status=status,
+            time_reached=steps * dt,
+            distance=distance if math.isfinite(distance) else 0.0,
+            message=message,
+            coordinate_names=list(rs.coordinate_names),
+            muscle_names=list(rs.muscle_names),
+            torque_actuator_names=list(rs.torque_names),
+        )
+
+
 class ReflexSimulation:
     """A reusable MuJoCo simulator + sensor functions for one model and time step.
 
@@ -113,12 +164,15 @@ class ReflexSimulation:
     (the model's cached view is never modified).
     """
 
-    def __init__(self, model: Any, *, timestep: float | None = None) -> None:
+    def __init__(self, model: Any, *, timestep: float | None = None, engine: str = "compiled") -> None:
         import casadi as ca
         import mujoco
 
         from paretogait_plugins.models.gait2d.mjcf_view import MujocoView
 
+        if engine not in ENGINES:
+            raise ValueError(f"unknown simulation engine {engine!r}; expected one of {list(ENGINES)}")
+        self.engine = engine
         self.model = model
         base = model.mujoco_view()
         if timestep is None or math.isclose(timestep, base.model.opt.timestep, rel_tol=0, abs_tol=1e-12):
@@ -158,6 +212,7 @@ class ReflexSimulation:
         self.sim = self.view.simulator()
         self._f6 = np.zeros(6)
         self._mj_contact_force = mujoco.mj_contactForce
+        self._kinematics, self._com_pos = mujoco.mj_kinematics, mujoco.mj_comPos
         W = mujoco.mjtWarning
         self._warnings = [
             int(W.mjWARN_BADQACC),
@@ -169,6 +224,27 @@ class ReflexSimulation:
         ]
         self._warning_names = {int(w): W(w).name for w in self._warnings}
         self._warnings = np.array(self._warnings, dtype=np.intp)
+        if engine == "compiled":
+            from paretogait_plugins.models.gait2d.compiled import CompiledForces
+
+            self._compiled = CompiledForces(P)
+            c = self.coordinate_names
+            qadr = np.zeros(nq, dtype=np.int64)
+            vadr = np.zeros(nq, dtype=np.int64)
+            qadr[self._ours] = self._qpos_idx
+            vadr[self._ours] = self._dof_idx
+            sadr = int(m.sensor_adr[m.sensor("grf_foot_r").id])
+            if int(m.sensor_adr[m.sensor("grf_foot_l").id]) != sadr + 3:
+                raise RuntimeError("gait2d MJCF: foot contact sensors are not adjacent")
+            self._idx = np.concatenate(
+                [
+                    qadr,
+                    vadr,
+                    [c.index("pelvis_tx"), c.index("pelvis_ty"), c.index("pelvis_tilt"), c.index("lumbar_extension")],
+                    self._foot,
+                    [self._root, sadr],
+                ]
+            ).astype(np.int64)
 
     # ------------------------------------------------------------ sensors
     def foot_grf(self, out: np.ndarray) -> np.ndarray:
@@ -207,8 +283,55 @@ class ReflexSimulation:
         max_trunk_angle: float = 1.0,
     ) -> SimulationResult:
         """Run ``controller`` from ``initial_state`` for ``duration`` s; never raises (see the module doc)."""
+        run = self._run_compiled if self.engine == "compiled" else self._run
         with np.errstate(all="ignore"):  # divergence is reported as a status, not as NumPy warnings
-            return self._run(controller, duration, initial_state, min_pelvis_height, max_trunk_angle)
+            return run(controller, duration, initial_state, min_pelvis_height, max_trunk_angle)
+
+    def _run_compiled(
+        self,
+        controller: ReflexController,
+        duration: float,
+        initial_state: Mapping[str, Any],
+        min_pelvis_height: float,
+        max_trunk_angle: float,
+    ) -> SimulationResult:
+        from .kernel import STATUS_CODES, controller_arrays, run_kernel
+
+        dt = self.timestep
+        n = int(round(duration / dt))
+        nq, nm, na = self.nq, self.nm, len(self.torque_names)
+        out = _Buffers(n, nq, nm, na)
+        status, message, steps = "completed", "", 0
+        sim, d, m = self.sim, self.sim.data, self.view.model
+        try:
+            q0, qd0, a0, at0 = _initial(initial_state, nq)
+            sim.reset(q0, qd0, a0, at0)
+            a = np.array(sim.a, dtype=float)
+            w0 = self.warning_counts().copy()
+            code, steps = run_kernel(
+                m._address, d._address, n, dt, d.qpos, d.qvel, d.qfrc_applied, d.ctrl, d.act, d.sensordata,
+                d.xpos, d.subtree_com, self._idx, a, self._compiled.arrays, controller_arrays(controller),
+                np.array([min_pelvis_height, max_trunk_angle], dtype=float),
+                out.Q, out.QD, out.A, out.E, out.F, out.AT, out.ET, out.GRF, out.ST,
+            )
+            sim.a = a
+            status = STATUS_CODES[code]
+            w = self.warning_counts()
+            if (w > w0).any():  # MuJoCo resets the state after a bad qacc/qpos/qvel: drop that row
+                names = [self._warning_names[self._warnings[j]] for j in np.flatnonzero(w > w0)]
+                status, message = "numerical_warning", f"MuJoCo warning(s) {names} near step {steps - 1}"
+                steps = max(steps - 1, 0)
+            elif status == "fall_pelvis_height":
+                message = f"pelvis_ty {d.qpos[self._idx[self.coordinate_names.index('pelvis_ty')]]:.3f} m < {min_pelvis_height} m"
+            elif status == "fall_trunk_angle":
+                message = f"|trunk angle| > {max_trunk_angle} rad at step {steps - 1}"
+            elif status == "numerical_nan":
+                message = f"non-finite state after step {steps - 1}"
+        except FloatingPointError as exc:
+            status, message, steps = "numerical_nan", str(exc), 0
+        except Exception as exc:  # never raise from the simulation loop
+            status, message = "error", f"{type(exc).__name__}: {exc}"
+        return out.result(self, steps, dt, status, message)
 
     def _run(
         self,
@@ -221,16 +344,10 @@ class ReflexSimulation:
         dt = self.timestep
         n = int(round(duration / dt))
         nq, nm, na = self.nq, self.nm, len(self.torque_names)
-        T = np.arange(n) * dt
-        Q, QD = np.zeros((n, nq)), np.zeros((n, nq))
-        A, E, FF = np.zeros((n, nm)), np.zeros((n, nm)), np.zeros((n, nm))
-        AT, ET = np.zeros((n, na)), np.zeros((n, na))
-        GRF = np.zeros((n, 2, 2))
-        ST = np.zeros((n, 2), dtype=np.int8)
+        out = _Buffers(n, nq, nm, na)
         status, message, k = "completed", "", 0
         c = self.coordinate_names
         i_ty, i_tilt, i_lum = c.index("pelvis_ty"), c.index("pelvis_tilt"), c.index("lumbar_extension")
-        i_tx = c.index("pelvis_tx")
         sim = self.sim
         d = sim.data
         grf = np.zeros((2, 2))
@@ -241,26 +358,22 @@ class ReflexSimulation:
         a_ty, a_tilt, a_lum = (int(qpi[ol.index(i)]) for i in (i_ty, i_tilt, i_lum))
         qpos = d.qpos
         try:
-            q0 = np.asarray(initial_state["q"], dtype=float)
-            qd0 = np.asarray(initial_state.get("qdot", np.zeros(nq)), dtype=float)
-            a0 = initial_state.get("a")
-            at0 = initial_state.get("a_torque")
-            if not (np.all(np.isfinite(q0)) and np.all(np.isfinite(qd0))):
-                raise FloatingPointError("non-finite initial state")
+            q0, qd0, a0, at0 = _initial(initial_state, nq)
             sim.reset(q0, qd0, a0, at0)
-            sim.F = self.view.applied_forces(d.qpos, d.qvel, sim.a)[1]
             controller.reset()
-            w0 = self.warning_counts()
-            q[:] = q0
+            w0 = self.warning_counts().copy()
             for k in range(n):
                 q[ours] = d.qpos[qpi]
                 qd[ours] = d.qvel[dfi]
+                sim.F = self.view.applied_forces(d.qpos, d.qvel, sim.a)[1]
                 self._lm_eval()
-                self.foot_grf(grf)
+                self.foot_grf(grf)  # contacts of the last constraint solve (t_k-1, as the compiled engine)
+                self._kinematics(self.view.model, d)  # ankle and COM positions at t_k
+                self._com_pos(self.view.model, d)
                 np.subtract(d.xpos[self._foot, 0], d.subtree_com[self._root, 0], out=dx)
                 e, et = controller.update(sim.F, self._lM, q, qd, grf[:, 1], dx)
-                Q[k], QD[k], A[k], E[k], FF[k] = q, qd, sim.a, e, sim.F
-                AT[k], ET[k], GRF[k], ST[k] = d.act, et, grf, controller.state
+                out.Q[k], out.QD[k], out.A[k], out.E[k], out.F[k] = q, qd, sim.a, e, sim.F
+                out.AT[k], out.ET[k], out.GRF[k], out.ST[k] = d.act, et, grf, controller.state
                 sim.step(e, et)
                 if not math.isfinite(d.qpos.sum() + d.qvel.sum() + sim.a.sum()):
                     status, message = "numerical_nan", f"non-finite state after step {k}"
@@ -270,7 +383,6 @@ class ReflexSimulation:
                 if (w > w0).any():
                     names = [self._warning_names[self._warnings[j]] for j in np.flatnonzero(w > w0)]
                     status, message = "numerical_warning", f"MuJoCo warning(s) {names} at step {k}"
-                    k += 1
                     break
                 q_ty = qpos[a_ty]
                 trunk = qpos[a_tilt] + qpos[a_lum]
@@ -288,29 +400,7 @@ class ReflexSimulation:
             status, message, k = "numerical_nan", str(exc), 0
         except Exception as exc:  # never raise from the simulation loop
             status, message = "error", f"{type(exc).__name__}: {exc}"
-        steps = k
-        Qs = Q[:steps]
-        distance = float(Qs[-1, i_tx] - Qs[0, i_tx]) if steps else 0.0
-        return SimulationResult(
-            time=T[:steps],
-            q=Qs,
-            qdot=QD[:steps],
-            a=A[:steps],
-            e=E[:steps],
-            a_torque=AT[:steps],
-            e_torque=ET[:steps],
-            F=FF[:steps],
-            grf_r=GRF[:steps, 0],
-            grf_l=GRF[:steps, 1],
-            fsm_state=ST[:steps],
-            status=status,
-            time_reached=steps * dt,
-            distance=distance if math.isfinite(distance) else 0.0,
-            message=message,
-            coordinate_names=list(c),
-            muscle_names=list(self.muscle_names),
-            torque_actuator_names=list(self.torque_names),
-        )
+        return out.result(self, k, dt, status, message)
 
 
 def simulate(
