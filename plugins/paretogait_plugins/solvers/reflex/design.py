@@ -1,0 +1,114 @@
+"""The full design vector of a forward-simulation prediction: controller parameters + initial state.
+
+Seed 001 optimised 85 controller parameters and 33 initial conditions
+together.  Here the controller's :class:`~.parameters.DesignSpace` (59
+parameters for gait2d) is followed by 14 initial-state parameters, offsets
+from :func:`~.simulate.default_initial_state`'s mid-stride posture (right leg
+forward):
+
+* ``init.<coordinate>`` for pelvis_tilt, lumbar_extension and the hip, knee
+  and ankle angles of both legs: angle offsets (rad), clipped to the joint
+  ranges;
+* ``init.speed_factor``: forward pelvis velocity = target speed x (1 + this);
+* ``init.pelvis_vy`` (m/s) and ``init.<hip/knee>_vel_<side>`` (rad/s): initial
+  velocities.
+
+``pelvis_ty`` is not a parameter: it is set so that the lowest contact
+sphere starts 2 mm above the ground.  The optimiser works on ``z`` in
+``[0, 1]^n`` (``x = lower + z (upper - lower)``), which gives CMA-ES one
+scale for every parameter.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import numpy as np
+
+from .controller import ReflexController
+from .parameters import DesignSpace, ParameterBoundsError, ParameterSpec
+from .simulate import default_initial_state
+
+__all__ = ["ReflexDesign", "INITIAL_SPECS"]
+
+_ANGLES = (
+    "pelvis_tilt", "lumbar_extension", "hip_flexion_r", "knee_angle_r", "ankle_angle_r",
+    "hip_flexion_l", "knee_angle_l", "ankle_angle_l",
+)
+_VELS = ("hip_flexion_r", "knee_angle_r", "hip_flexion_l", "knee_angle_l")
+
+INITIAL_SPECS = (
+    [ParameterSpec(f"init.{c}", -0.4, 0.4, 0.0, f"initial {c} offset from the mid-stride posture (rad)") for c in _ANGLES]
+    + [
+        ParameterSpec("init.speed_factor", -0.5, 0.5, 0.0, "initial forward speed = target x (1 + this)"),
+        ParameterSpec("init.pelvis_vy", -0.5, 0.5, 0.0, "initial vertical pelvis velocity (m/s)"),
+    ]
+    + [ParameterSpec(f"init.{c}_vel", -6.0, 6.0, 0.0, f"initial {c} velocity (rad/s)") for c in _VELS]
+)
+
+
+class ReflexDesign:
+    """Controller design space + initial-state offsets for one model."""
+
+    def __init__(self, model: Any, *, timestep: float, controller_options: Mapping[str, Any] | None = None) -> None:
+        self.model = model
+        self.timestep = float(timestep)
+        self.controller_options = dict(controller_options or {})
+        self.controller = ReflexController.for_model(model, timestep=self.timestep, **self.controller_options)
+        self.n_controller = len(self.controller.space)
+        self.space = DesignSpace(list(self.controller.space.specs) + list(INITIAL_SPECS))
+        P = model.parameters()
+        self._coords = list(P.coordinates)
+        self._ranges = P.ranges
+
+    # ------------------------------------------------------------ vectors
+    @property
+    def names(self) -> list[str]:
+        return self.space.names
+
+    def __len__(self) -> int:
+        return len(self.space)
+
+    def to_x(self, z: np.ndarray) -> np.ndarray:
+        lo, hi = self.space.lower, self.space.upper
+        return lo + np.clip(np.asarray(z, dtype=float), 0.0, 1.0) * (hi - lo)
+
+    def to_z(self, x: np.ndarray) -> np.ndarray:
+        lo, hi = self.space.lower, self.space.upper
+        return (self.space.check(x) - lo) / (hi - lo)
+
+    def vector(self, values: Mapping[str, float] | None = None) -> np.ndarray:
+        """Defaults overridden by ``values``; unknown names raise :class:`ParameterBoundsError`."""
+        unknown = sorted(set(values or {}) - set(self.names))
+        if unknown:
+            raise ParameterBoundsError(f"unknown reflex design parameter(s) {unknown}")
+        return self.space.check(self.space.vector(values))
+
+    def controller_params(self, x: np.ndarray) -> np.ndarray:
+        return np.asarray(x, dtype=float)[: self.n_controller]
+
+    # ------------------------------------------------------------ initial state
+    def initial_state(self, x: np.ndarray, speed: float) -> dict[str, np.ndarray]:
+        """The initial state ``{"q", "qdot", "a", "a_torque"}`` encoded in ``x``."""
+        x = np.asarray(x, dtype=float)
+        g = self.space.index
+        st = default_initial_state(self.model, speed=speed)
+        q, qd = st["q"].copy(), st["qdot"].copy()
+        c = self._coords
+        for name in _ANGLES:
+            i = c.index(name)
+            v = q[i] + x[g[f"init.{name}"]]
+            if name in self._ranges:
+                lo, hi = self._ranges[name]
+                v = min(max(v, lo), hi)
+            q[i] = v
+        qd[c.index("pelvis_tx")] = speed * (1.0 + x[g["init.speed_factor"]])
+        qd[c.index("pelvis_ty")] = x[g["init.pelvis_vy"]]
+        for name in _VELS:
+            qd[c.index(name)] = x[g[f"init.{name}_vel"]]
+        kin = self.model.casadi_view().functions["kinematics"]
+        q[c.index("pelvis_ty")] = 0.0
+        sphere_pos = np.asarray(kin(q)[1])
+        radii = np.array([s.radius for s in self.model.parameters().spheres])
+        q[c.index("pelvis_ty")] = -float(np.min(sphere_pos[1] - radii)) + 0.002
+        return {"q": q, "qdot": qd, "a": st["a"], "a_torque": st["a_torque"]}

@@ -1,0 +1,133 @@
+"""The CMA-ES fitness of one candidate design vector (seed 001's objective, made explicit).
+
+Seed 001: "minimise metabolic energy across muscle actuators, minimise
+torque across joint actuators, and achieve a target speed without falling for
+as long as possible".  Here, for a simulation of ``duration`` T that stopped
+at ``t_end`` (T when it did not fall)::
+
+    fitness = fall_penalty  * (1 - t_end / T)
+            + speed_penalty * mean over the two halves of the run of ((v_half - v_target) / v_target)^2
+            + effort_weight * S(J~, w)
+
+``v_half`` is the mean forward pelvis speed over each half of the simulated
+interval (so that a run cannot reach the mean speed by speeding up and then
+slowing down), ``J`` the objectives of the study evaluated on the simulated
+trajectory (the same plugins collocation uses, integrated over the whole run
+and divided by the distance travelled), ``J~`` normalised by the study's
+normalisation and ``S`` the study's scalarisation with the weights ``w``.
+A run that falls in its first 0.5 s, or travels less than 0.1 m, gets
+``S = effort_cap`` (its objectives per distance are meaningless).  A
+numerical failure (NaN, MuJoCo warning, exception) scores like a fall at
+the time it happened.  The defaults give falling the largest weight, then the
+speed, then the effort, as in seed 001's ordering.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+__all__ = ["FitnessSettings", "Evaluator", "CandidateScore"]
+
+
+@dataclass(frozen=True)
+class FitnessSettings:
+    speed: float
+    duration: float = 10.0
+    timestep: float = 0.002
+    fall_penalty: float = 100.0
+    speed_penalty: float = 10.0
+    effort_weight: float = 1.0
+    effort_cap: float = 10.0
+    min_pelvis_height: float = 0.6
+    max_trunk_angle: float = 1.0
+    record_every: int = 5
+    contact_threshold: float = 20.0
+
+
+@dataclass
+class CandidateScore:
+    fitness: float
+    status: str
+    time_reached: float
+    speed_first: float
+    speed_second: float
+    effort: float
+    J: np.ndarray = field(default_factory=lambda: np.array([]))
+    message: str = ""
+
+
+class Evaluator:
+    """Scores design vectors: simulation + objectives + scalarisation (one per worker process).
+
+    ``problem``: the study's :class:`~paretogait.interfaces.Problem` (model,
+    objectives, scalarisation, normalisation); ``w`` the weights.
+    """
+
+    def __init__(self, problem: Any, settings: FitnessSettings, design: Any) -> None:
+        from .simulate import ReflexSimulation
+
+        self.problem = problem
+        self.settings = settings
+        self.design = design
+        self.sim = ReflexSimulation(problem.model, timestep=settings.timestep)
+
+    def simulate(self, x: np.ndarray) -> Any:
+        from .controller import ReflexController
+
+        s = self.settings
+        d = self.design
+        ctrl = ReflexController.for_model(
+            self.problem.model, timestep=self.sim.timestep, params=d.controller_params(x), **d.controller_options
+        )
+        return self.sim.run(
+            ctrl,
+            duration=s.duration,
+            initial_state=d.initial_state(x, s.speed),
+            min_pelvis_height=s.min_pelvis_height,
+            max_trunk_angle=s.max_trunk_angle,
+        )
+
+    def objectives(self, res: Any) -> tuple[np.ndarray, Any, dict[str, float]]:
+        """Raw objective vector ``J``, the trajectory and its gait figures."""
+        from .record import trajectory_from_simulation
+
+        traj, figures = trajectory_from_simulation(
+            self.problem.model, res, record_every=self.settings.record_every,
+            contact_threshold=self.settings.contact_threshold,
+        )
+        J = np.array([obj.evaluate(traj) for obj in self.problem.objectives], dtype=float)
+        return J, traj, figures
+
+    def score(self, x: np.ndarray, w: np.ndarray) -> CandidateScore:
+        s = self.settings
+        res = self.simulate(x)
+        t_end = res.time_reached
+        q = res.q
+        i_tx = res.coordinate_names.index("pelvis_tx") if res.coordinate_names else 0
+        n = len(res.time)
+        v1 = v2 = 0.0
+        if n >= 4:
+            h = n // 2
+            dt = self.sim.timestep
+            v1 = (q[h, i_tx] - q[0, i_tx]) / (h * dt)
+            v2 = (q[n - 1, i_tx] - q[h, i_tx]) / ((n - 1 - h) * dt)
+        speed_err = 0.5 * (((v1 - s.speed) / s.speed) ** 2 + ((v2 - s.speed) / s.speed) ** 2)
+        J = np.full(len(self.problem.objectives), np.nan)
+        effort = s.effort_cap
+        if t_end >= 0.5 and res.distance > 0.1:
+            try:
+                J, _, _ = self.objectives(res)
+                Jn = np.asarray(self.problem.normalization.apply(J), dtype=float)
+                val = float(self.problem.scalarization.value(Jn, w))
+                if np.isfinite(val):
+                    effort = min(val, s.effort_cap)
+            except Exception:  # noqa: BLE001 - a candidate that cannot be scored is capped, not fatal
+                effort = s.effort_cap
+        fitness = s.fall_penalty * (1.0 - t_end / s.duration) + s.speed_penalty * speed_err + s.effort_weight * effort
+        if not np.isfinite(fitness):
+            fitness = s.fall_penalty + s.speed_penalty * 100.0 + s.effort_weight * s.effort_cap
+        return CandidateScore(float(fitness), res.status, float(t_end), float(v1), float(v2), float(effort), J,
+                              res.message)

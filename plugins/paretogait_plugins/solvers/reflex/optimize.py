@@ -1,0 +1,210 @@
+"""CMA-ES over the reflex design vector (the ``cma`` package), population evaluated in parallel.
+
+:func:`optimize` runs ``cma.CMAEvolutionStrategy`` on ``z`` in ``[0, 1]^n``
+(see :mod:`.design`), scores every candidate with
+:class:`~.fitness.Evaluator` and returns the best design found.
+
+* **Parallel**: the population is split into one chunk per worker and scored
+  by a process pool (``spawn``, one BLAS thread per worker); each worker
+  builds its simulator once (:func:`paretogait.cache.worker_cache`).  With
+  ``workers=1``, or when already running inside a worker process (a study
+  running solves in parallel), candidates are scored in the calling process.
+* **Seeded**: ``seed`` fixes CMA-ES's sampling; the simulation is
+  deterministic, so a run is reproducible.
+* **Resumable**: with ``checkpoint`` (a file path) the strategy, the best
+  design and the history are written (atomically) after every generation; a
+  later call with the same problem, settings, weights and seed resumes from
+  the last completed generation.  A checkpoint of a different run is an
+  error, never silently overwritten.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import multiprocessing
+import os
+import pickle
+import time
+from concurrent.futures import Executor, ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from paretogait.cache import worker_cache
+from paretogait.errors import InputError
+
+from .design import ReflexDesign
+from .fitness import CandidateScore, Evaluator, FitnessSettings
+
+__all__ = ["OptimizationResult", "optimize", "walking_criterion"]
+
+
+@dataclass
+class OptimizationResult:
+    x: np.ndarray
+    score: CandidateScore
+    generations: int
+    evaluations: int
+    stop: str
+    wall_time: float
+    history: list[dict[str, float]] = field(default_factory=list)
+    names: list[str] = field(default_factory=list)
+
+
+def walking_criterion(score: CandidateScore, speed: float, tolerance: float = 0.1) -> bool:
+    """Completed the whole duration with both half-run mean speeds within ``tolerance`` of ``speed``."""
+    return (
+        score.status == "completed"
+        and abs(score.speed_first - speed) <= tolerance * speed
+        and abs(score.speed_second - speed) <= tolerance * speed
+    )
+
+
+def _in_worker() -> bool:
+    return multiprocessing.parent_process() is not None
+
+
+def _evaluator(key: str, problem: Any, settings: FitnessSettings, controller_options: dict) -> Evaluator:
+    def build() -> Evaluator:
+        design = ReflexDesign(problem.model, timestep=settings.timestep, controller_options=controller_options)
+        return Evaluator(problem, settings, design)
+
+    return worker_cache(("reflex-evaluator", key), build)
+
+
+def _score_chunk(
+    key: str, problem: Any, settings: FitnessSettings, controller_options: dict, X: np.ndarray, w: np.ndarray
+) -> list[CandidateScore]:
+    ev = _evaluator(key, problem, settings, controller_options)
+    return [ev.score(x, w) for x in X]
+
+
+def _fingerprint(problem: Any, settings: FitnessSettings, names: list[str], w: np.ndarray, seed: int,
+                 popsize: int, sigma0: float) -> str:
+    h = hashlib.sha256()
+    h.update(repr((problem.token, sorted(asdict(settings).items()), names, np.round(w, 12).tolist(), seed,
+                   popsize, sigma0)).encode())
+    return h.hexdigest()[:16]
+
+
+def _save(path: Path, state: dict[str, Any]) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as fh:
+        pickle.dump(state, fh)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def optimize(
+    problem: Any,
+    w: np.ndarray,
+    settings: FitnessSettings,
+    *,
+    x0: np.ndarray | None = None,
+    sigma0: float = 0.1,
+    popsize: int | None = None,
+    max_generations: int = 300,
+    seed: int = 0,
+    workers: int = 1,
+    checkpoint: str | os.PathLike | None = None,
+    stop_when: Callable[[CandidateScore], bool] | None = None,
+    controller_options: dict | None = None,
+    progress: Callable[[dict[str, float]], None] | None = None,
+) -> OptimizationResult:
+    """CMA-ES on the reflex design (see the module docstring); returns the best design found."""
+    import cma
+
+    start = time.perf_counter()
+    controller_options = dict(controller_options or {})
+    w = np.asarray(w, dtype=float)
+    design = ReflexDesign(problem.model, timestep=settings.timestep, controller_options=controller_options)
+    names = design.names
+    n = len(design)
+    if x0 is None:
+        x0 = design.space.default
+    z0 = design.to_z(np.asarray(x0, dtype=float))
+    if not (0.0 < sigma0 <= 0.5):
+        raise InputError(f"reflex: sigma0 must be in (0, 0.5] (a fraction of each parameter's range); got {sigma0}")
+    lam = int(popsize) if popsize else 4 + int(3 * np.log(n))
+    if lam < 2:
+        raise InputError(f"reflex: popsize must be >= 2; got {lam}")
+    key = _fingerprint(problem, settings, names, w, seed, lam, sigma0)
+    path = Path(checkpoint) if checkpoint else None
+    state: dict[str, Any] | None = None
+    if path is not None and path.exists():
+        try:
+            with open(path, "rb") as fh:
+                state = pickle.load(fh)
+        except Exception as exc:  # noqa: BLE001
+            raise InputError(f"reflex: checkpoint {path} cannot be read ({exc}); remove it or choose another") from None
+        if not isinstance(state, dict) or state.get("fingerprint") != key:
+            raise InputError(
+                f"reflex: checkpoint {path} belongs to a different optimisation (other problem, settings, "
+                "weights, seed or population); remove it or choose another file"
+            )
+    if state is None:
+        opts = {"bounds": [0.0, 1.0], "popsize": lam, "seed": int(seed) + 1, "verbose": -9,
+                "maxiter": 10**9, "tolx": 1e-8, "tolfun": 1e-9}
+        es = cma.CMAEvolutionStrategy(z0, sigma0, opts)
+        state = {"fingerprint": key, "es": es, "generation": 0, "evaluations": 0, "best_x": design.to_x(z0),
+                 "best": None, "history": [], "stop": ""}
+    es = state["es"]
+    n_workers = 1 if _in_worker() else max(1, int(workers))
+    pool: Executor | None = None
+    if n_workers > 1:
+        from paretogait.executors import _single_threaded_worker
+
+        pool = ProcessPoolExecutor(
+            n_workers, mp_context=multiprocessing.get_context("spawn"), initializer=_single_threaded_worker
+        )
+    stop = state.get("stop", "")
+    try:
+        while not stop:
+            if state["generation"] >= max_generations:
+                stop = "max_generations"
+                break
+            Z = es.ask()
+            X = np.array([design.to_x(z) for z in Z])
+            if pool is None:
+                scores = _score_chunk(key, problem, settings, controller_options, X, w)
+            else:
+                chunks = np.array_split(np.arange(len(X)), n_workers)
+                futs = [pool.submit(_score_chunk, key, problem, settings, controller_options, X[c], w)
+                        for c in chunks if c.size]
+                scores = [s for f in futs for s in f.result()]
+            fit = [s.fitness for s in scores]
+            es.tell(Z, fit)
+            i = int(np.argmin(fit))
+            if state["best"] is None or fit[i] < state["best"].fitness:
+                state["best"], state["best_x"] = scores[i], X[i].copy()
+            state["generation"] += 1
+            state["evaluations"] += len(X)
+            b = state["best"]
+            row = {"generation": float(state["generation"]), "best_fitness": float(b.fitness),
+                   "generation_best": float(fit[i]), "median": float(np.median(fit)),
+                   "sigma": float(es.sigma), "time_reached": b.time_reached,
+                   "speed_first": b.speed_first, "speed_second": b.speed_second, "effort": b.effort,
+                   "wall_time": time.perf_counter() - start}
+            state["history"].append(row)
+            if progress is not None:
+                progress(row)
+            if stop_when is not None and stop_when(b):
+                stop = "criterion"
+            elif es.stop():
+                stop = "cma:" + ",".join(sorted(es.stop()))
+            state["stop"] = stop
+            if path is not None:
+                _save(path, state)
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
+    if state["best"] is None:  # max_generations = 0 on a fresh run: score the start point
+        state["best"] = _score_chunk(key, problem, settings, controller_options, state["best_x"][None, :], w)[0]
+    return OptimizationResult(
+        x=np.asarray(state["best_x"], dtype=float), score=state["best"], generations=int(state["generation"]),
+        evaluations=int(state["evaluations"]), stop=stop, wall_time=time.perf_counter() - start,
+        history=list(state["history"]), names=names,
+    )

@@ -1,0 +1,260 @@
+"""The ``reflex`` lower-level solver: forward simulation in MuJoCo under seed 001's reflex controller.
+
+For a weight vector ``w`` it runs CMA-ES (:mod:`.optimize`) over the
+controller parameters and the initial state, scoring each candidate by
+:mod:`.fitness` (fall, target speed, the study's objectives scalarised with
+``w``), then re-simulates the best design and returns the same record as
+collocation: the trajectory with every model signal, the steady gait cycle
+on the percent grid from right heel strike, ``F = J`` of the study's
+objectives on that trajectory, CMA-ES generations as ``iterations`` and the
+gait figures in ``info``.  The best design itself is returned in
+``solution`` (``x``, in the order of ``design_names()``), which is what the
+study warm-starts the nearest weights from.
+
+A best design that falls before the end of the simulated time is a ``FAIL``
+record (status ``fell:<reason>``) that still carries its design, so that a
+study keeps what was found.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from paretogait.errors import InputError
+from paretogait.interfaces import Problem, Solver
+from paretogait.records import SolveResult
+
+__all__ = ["ReflexSolver", "load_design", "save_design", "DESIGN_FORMAT"]
+
+DESIGN_FORMAT = "paretogait-reflex-design"
+
+
+def load_design(path: str | os.PathLike, names: list[str]) -> np.ndarray:
+    """A stored design (JSON written by :func:`save_design`) as a vector in ``names`` order.
+
+    Parameters missing from the file keep their defaults (``nan`` here, to be
+    filled by the caller); unknown names in the file are an error.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"reflex: initial design file {p} does not exist")
+    try:
+        doc = json.loads(p.read_text())
+    except (OSError, ValueError) as exc:
+        raise InputError(f"reflex: initial design file {p} is not valid JSON ({exc})") from None
+    if not isinstance(doc, dict) or doc.get("format") != DESIGN_FORMAT or not isinstance(doc.get("values"), dict):
+        raise InputError(f"reflex: {p} is not a reflex design file (format {DESIGN_FORMAT!r} with 'values')")
+    values = doc["values"]
+    unknown = sorted(set(values) - set(names))
+    if unknown:
+        raise InputError(f"reflex: design file {p} has unknown parameter(s) {unknown[:5]}")
+    return np.array([float(values.get(n, math.nan)) for n in names])
+
+
+def save_design(path: str | os.PathLike, names: list[str], x: np.ndarray, **meta: Any) -> None:
+    """Write a design as JSON (name -> value, plus metadata), atomically."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    doc = {"format": DESIGN_FORMAT, "version": 1, **meta,
+           "values": {n: float(v) for n, v in zip(names, np.asarray(x, dtype=float))}}
+    tmp = p.with_name(p.name + ".tmp")
+    tmp.write_text(json.dumps(doc, indent=1, sort_keys=False) + "\n")
+    os.replace(tmp, p)
+
+
+class ReflexSolver(Solver):
+    """Forward-simulation predictive gait: reflex controller + CMA-ES (seed 001).
+
+    Settings:
+
+    * ``speed`` (m/s, > 0): target forward speed; ``duration`` (s): simulated
+      time (seed 001's "as long as possible", here fixed); ``timestep`` (s,
+      0.0005-0.005): MuJoCo time step.
+    * ``generations``: CMA-ES generations (0: simulate the initial design
+      only); ``popsize`` (0: CMA-ES's default 4 + 3 ln n); ``sigma0``: initial
+      step as a fraction of every parameter's range; ``workers`` (0: one per
+      core) for the population.
+    * ``initial``: a design file (JSON, :func:`save_design`; ``{data}``
+      expands to the project's data folder) to start from, or ``""`` for
+      the controller's defaults; a warm start from the nearest evaluated
+      weights takes precedence, with ``sigma0 * warm_sigma_factor``.
+    * ``fall_penalty``, ``speed_penalty``, ``effort_weight``, ``effort_cap``:
+      the fitness terms (:mod:`.fitness`); ``min_pelvis_height`` (m) and
+      ``max_trunk_angle`` (rad): what counts as a fall.
+    * ``stop_at_criterion``: stop CMA-ES as soon as the best design walks the
+      whole duration with both half-run speeds within ``speed_tolerance``.
+    * ``record_every``: keep every k-th simulation step in the trajectory;
+      ``contact_threshold`` (N): foot contact for the controller and the gait
+      events.
+    * ``checkpoint_dir``: where CMA-ES checkpoints go (``""``: none); a solve
+      interrupted mid-way resumes at its last completed generation.
+    """
+
+    requires = frozenset({"mujoco"})
+
+    def __init__(
+        self,
+        *,
+        speed: float = 1.3,
+        duration: float = 10.0,
+        timestep: float = 0.002,
+        generations: int = 100,
+        popsize: int = 0,
+        sigma0: float = 0.1,
+        workers: int = 0,
+        initial: str = "",
+        warm_sigma_factor: float = 0.5,
+        fall_penalty: float = 100.0,
+        speed_penalty: float = 10.0,
+        effort_weight: float = 1.0,
+        effort_cap: float = 10.0,
+        min_pelvis_height: float = 0.6,
+        max_trunk_angle: float = 1.0,
+        stop_at_criterion: bool = False,
+        speed_tolerance: float = 0.1,
+        record_every: int = 5,
+        contact_threshold: float = 20.0,
+        checkpoint_dir: str = "",
+    ) -> None:
+        def bad(name: str, rule: str, value: Any) -> InputError:
+            return InputError(f"The {name!r} parameter of reflex must be {rule}; got {value!r}")
+
+        if not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
+            raise bad("speed", "> 0 m/s", speed)
+        if not (duration > 0):
+            raise bad("duration", "> 0 s", duration)
+        if not (0.0005 <= timestep <= 0.005):
+            raise bad("timestep", "between 0.0005 and 0.005 s", timestep)
+        if generations < 0:
+            raise bad("generations", ">= 0", generations)
+        if popsize < 0 or popsize == 1:
+            raise bad("popsize", "0 (default) or >= 2", popsize)
+        if not (0 < sigma0 <= 0.5):
+            raise bad("sigma0", "in (0, 0.5]", sigma0)
+        if workers < 0:
+            raise bad("workers", ">= 0", workers)
+        if not (0 < warm_sigma_factor <= 1):
+            raise bad("warm_sigma_factor", "in (0, 1]", warm_sigma_factor)
+        for name, v in (("fall_penalty", fall_penalty), ("speed_penalty", speed_penalty),
+                        ("effort_weight", effort_weight), ("effort_cap", effort_cap)):
+            if not (math.isfinite(v) and v >= 0):
+                raise bad(name, ">= 0", v)
+        if record_every < 1:
+            raise bad("record_every", ">= 1", record_every)
+        if not (0 < speed_tolerance < 1):
+            raise bad("speed_tolerance", "in (0, 1)", speed_tolerance)
+        self.speed = speed
+        self.duration = duration
+        self.timestep = timestep
+        self.generations = generations
+        self.popsize = popsize
+        self.sigma0 = sigma0
+        self.workers = workers
+        self.initial = initial
+        self.warm_sigma_factor = warm_sigma_factor
+        self.fall_penalty = fall_penalty
+        self.speed_penalty = speed_penalty
+        self.effort_weight = effort_weight
+        self.effort_cap = effort_cap
+        self.min_pelvis_height = min_pelvis_height
+        self.max_trunk_angle = max_trunk_angle
+        self.stop_at_criterion = stop_at_criterion
+        self.speed_tolerance = speed_tolerance
+        self.record_every = record_every
+        self.contact_threshold = contact_threshold
+        self.checkpoint_dir = checkpoint_dir
+
+    @classmethod
+    def example_params(cls) -> dict[str, Any]:
+        return {"duration": 0.2, "generations": 1, "popsize": 2, "workers": 1}
+
+    # ------------------------------------------------------------ pieces
+    def fitness_settings(self) -> Any:
+        from .fitness import FitnessSettings
+
+        return FitnessSettings(
+            speed=float(self.speed), duration=float(self.duration), timestep=float(self.timestep),
+            fall_penalty=float(self.fall_penalty), speed_penalty=float(self.speed_penalty),
+            effort_weight=float(self.effort_weight), effort_cap=float(self.effort_cap),
+            min_pelvis_height=float(self.min_pelvis_height), max_trunk_angle=float(self.max_trunk_angle),
+            record_every=int(self.record_every), contact_threshold=float(self.contact_threshold),
+        )
+
+    def design(self, model: Any) -> Any:
+        from .design import ReflexDesign
+
+        return ReflexDesign(model, timestep=float(self.timestep),
+                            controller_options={"contact_threshold": float(self.contact_threshold)})
+
+    def design_names(self, model: Any) -> list[str]:
+        return self.design(model).names
+
+    def initial_design(self, model: Any) -> np.ndarray:
+        from paretogait.config import expand_path
+
+        design = self.design(model)
+        x = design.space.default
+        if self.initial:
+            stored = load_design(expand_path(self.initial, Path.cwd()), design.names)
+            x = np.where(np.isnan(stored), x, stored)
+        return design.space.check(x)
+
+    def check_model(self, model: Any) -> None:
+        super().check_model(model)
+        self.design(model)  # a muscle the law table does not cover is an error here
+
+    # ------------------------------------------------------------ solve
+    def _solve(self, problem: Problem, w: np.ndarray, *, warm_start: SolveResult | None,
+               seed: int, normalize: bool) -> SolveResult:
+        from .fitness import Evaluator
+        from .optimize import optimize, walking_criterion
+
+        settings = self.fitness_settings()
+        if not normalize:  # anchors: raw objectives
+            from dataclasses import replace
+
+            from paretogait.interfaces import Normalization
+
+            problem = replace(problem, normalization=Normalization.identity(problem.n_obj))
+        design = self.design(problem.model)
+        x0 = self.initial_design(problem.model)
+        sigma0 = float(self.sigma0)
+        warm_x = (warm_start.solution or {}).get("x") if warm_start is not None else None
+        if warm_x is not None and np.asarray(warm_x).size == len(design):
+            x0 = np.clip(np.asarray(warm_x, dtype=float), design.space.lower, design.space.upper)
+            sigma0 *= float(self.warm_sigma_factor)
+        checkpoint = None
+        if self.checkpoint_dir:
+            d = Path(self.checkpoint_dir)
+            d.mkdir(parents=True, exist_ok=True)
+            tag = "-".join(f"{v:.6f}" for v in w)
+            checkpoint = d / f"reflex-{problem.token[:12] or 'problem'}-{tag}-seed{seed}.pkl"
+        speed = float(self.speed)
+        stop = (lambda s: walking_criterion(s, speed, float(self.speed_tolerance))) if self.stop_at_criterion else None
+        workers = int(self.workers) or (os.cpu_count() or 1)
+        opt = optimize(problem, w, settings, x0=x0, sigma0=sigma0, popsize=int(self.popsize) or None,
+                       max_generations=int(self.generations), seed=int(seed), workers=workers,
+                       checkpoint=checkpoint, stop_when=stop,
+                       controller_options={"contact_threshold": float(self.contact_threshold)})
+        ev = Evaluator(problem, settings, design)
+        res = ev.simulate(opt.x)
+        solution = {"x": opt.x.copy()}
+        info: dict[str, float] = {"fitness": float(opt.score.fitness), "generations": float(opt.generations),
+                                  "evaluations": float(opt.evaluations), "time_reached": float(res.time_reached),
+                                  "speed_first_half": float(opt.score.speed_first),
+                                  "speed_second_half": float(opt.score.speed_second)}
+        if res.status != "completed" or len(res.time) < 2:
+            out = SolveResult.failed(f"best design stops at {res.time_reached:.3f} s: {res.status} {res.message}".strip(),
+                                     status=f"fell:{res.status}", iterations=opt.generations)
+            out.solution, out.info = solution, info
+            return out
+        J, traj, figures = ev.objectives(res)
+        info.update(figures)
+        return SolveResult(state="COMPLETE", F=J, status=f"cma:{opt.stop}", iterations=opt.generations,
+                           trajectory=traj, solution=solution, info=info)

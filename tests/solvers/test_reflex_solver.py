@@ -1,0 +1,187 @@
+"""The reflex lower level: design vector, fitness, CMA-ES (seeded, parallel, resumable) and the solver plugin."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from paretogait.errors import InputError
+from paretogait.interfaces import Normalization, Problem
+from paretogait_plugins.models.gait2d import Gait2D
+from paretogait_plugins.objectives.metabolic_rate import MetabolicRate
+from paretogait_plugins.objectives.torque_effort import TorqueEffort
+from paretogait_plugins.scalarizations.weighted_sum import WeightedSum
+from paretogait_plugins.solvers.reflex import ReflexSolver, default_initial_state, load_design, save_design
+from paretogait_plugins.solvers.reflex.design import ReflexDesign
+from paretogait_plugins.solvers.reflex.fitness import Evaluator, FitnessSettings
+from paretogait_plugins.solvers.reflex.optimize import optimize, walking_criterion
+from paretogait_plugins.solvers.reflex.parameters import ParameterBoundsError
+
+
+@pytest.fixture(scope="module")
+def problem():
+    model = Gait2D(body_mass=62.0, height=1.70)
+    return Problem(model=model, objectives=[MetabolicRate(), TorqueEffort()], scalarization=WeightedSum(),
+                   normalization=Normalization(np.zeros(2), np.array([2e5, 50.0])), token="reflex-test")
+
+
+W = np.array([0.5, 0.5])
+
+
+def test_design_vector_names_bounds_and_initial_state(problem):
+    d = ReflexDesign(problem.model, timestep=0.002)
+    assert len(d) == d.n_controller + 14 and len(set(d.names)) == len(d)
+    x = d.space.default
+    np.testing.assert_allclose(d.to_x(d.to_z(x)), x, atol=1e-12)
+    st = d.initial_state(x, 1.3)
+    ref = default_initial_state(problem.model, speed=1.3)
+    np.testing.assert_allclose(st["q"], ref["q"], atol=1e-12)  # zero offsets: the default posture
+    np.testing.assert_allclose(st["qdot"], ref["qdot"], atol=1e-12)
+    x2 = d.vector({"init.knee_angle_r": -0.3, "init.speed_factor": 0.2})
+    st2 = d.initial_state(x2, 1.3)
+    c = problem.model.coordinate_names()
+    assert st2["q"][c.index("knee_angle_r")] == pytest.approx(ref["q"][c.index("knee_angle_r")] - 0.3)
+    assert st2["qdot"][c.index("pelvis_tx")] == pytest.approx(1.3 * 1.2)
+    x3 = d.vector({"init.knee_angle_l": -0.3, "init.ankle_angle_l": 0.2})
+    for xx in (x, x2, x3):  # the lowest contact sphere starts 2 mm above the ground
+        q = d.initial_state(xx, 1.3)["q"]
+        pos = np.asarray(problem.model.casadi_view().functions["kinematics"](q)[1])
+        radii = np.array([s.radius for s in problem.model.parameters().spheres])
+        assert np.min(pos[1] - radii) == pytest.approx(0.002, abs=1e-9)
+    with pytest.raises(ParameterBoundsError, match="init.speed_factor"):
+        d.vector({"init.speed_factor": 2.0})
+    with pytest.raises(ParameterBoundsError, match="unknown reflex design parameter"):
+        d.vector({"init.nope": 0.0})
+
+
+def test_fitness_penalises_a_fall_by_the_time_lost(problem):
+    s = FitnessSettings(speed=1.3, duration=1.0, min_pelvis_height=0.6)
+    d = ReflexDesign(problem.model, timestep=s.timestep)
+    ev = Evaluator(problem, s, d)
+    ok = ev.score(d.space.default, W)
+    assert ok.status == "completed" and ok.time_reached == pytest.approx(1.0)
+    assert ok.fitness < s.fall_penalty * 0.01 + s.speed_penalty + s.effort_cap
+    fall = Evaluator(problem, replace(s, min_pelvis_height=1.5), d).score(d.space.default, W)  # always "fallen"
+    assert fall.status == "fall_pelvis_height" and fall.time_reached < 0.01
+    assert fall.fitness >= s.fall_penalty * (1 - fall.time_reached) - 1e-9
+    assert fall.effort == s.effort_cap and fall.fitness > ok.fitness
+
+
+def _run(problem, tmp_path=None, **kw):
+    s = FitnessSettings(speed=1.3, duration=0.3)
+    args = dict(popsize=4, max_generations=2, seed=7, workers=1)
+    args.update(kw)
+    return optimize(problem, W, s, **args)
+
+
+def test_cmaes_is_seeded_and_reproducible(problem):
+    a, b = _run(problem), _run(problem)
+    np.testing.assert_array_equal(a.x, b.x)
+    assert a.score.fitness == b.score.fitness and a.evaluations == 8 and a.generations == 2
+    c = _run(problem, seed=8)
+    assert not np.array_equal(a.x, c.x)
+
+
+def test_population_evaluated_in_two_processes_gives_the_serial_result(problem):
+    serial, parallel = _run(problem), _run(problem, workers=2)
+    np.testing.assert_array_equal(serial.x, parallel.x)
+    assert serial.score.fitness == parallel.score.fitness
+
+
+def test_cmaes_resumes_from_its_checkpoint_at_generation_granularity(problem, tmp_path):
+    ck = tmp_path / "run.pkl"
+    full = _run(problem, max_generations=3)
+    first = _run(problem, max_generations=2, checkpoint=ck)
+    assert ck.exists() and first.generations == 2
+    resumed = _run(problem, max_generations=3, checkpoint=ck)
+    assert resumed.generations == 3 and resumed.evaluations == 12
+    np.testing.assert_array_equal(resumed.x, full.x)
+    assert [h["best_fitness"] for h in resumed.history] == [h["best_fitness"] for h in full.history]
+    with pytest.raises(InputError, match="belongs to a different optimisation"):
+        _run(problem, max_generations=3, checkpoint=ck, seed=99)
+    ck.write_bytes(b"not a pickle")
+    with pytest.raises(InputError, match="cannot be read"):
+        _run(problem, checkpoint=ck)
+
+
+def test_walking_criterion():
+    from paretogait_plugins.solvers.reflex.fitness import CandidateScore
+
+    good = CandidateScore(1.0, "completed", 10.0, 1.25, 1.36, 0.5)
+    assert walking_criterion(good, 1.3)
+    assert not walking_criterion(replace(good, speed_second=1.45), 1.3)
+    assert not walking_criterion(replace(good, status="fall_trunk_angle"), 1.3)
+
+
+def test_solver_returns_the_collocation_record(problem):
+    solver = ReflexSolver(duration=1.2, generations=1, popsize=2, workers=1)
+    r = solver.solve(problem, W)
+    assert r.state == "COMPLETE", r.message
+    assert r.F.shape == (2,) and np.all(np.isfinite(r.F)) and r.F_norm is not None
+    tr = r.trajectory
+    for name in ("q", "qdot", "qddot", "a", "e", "F_muscle", "grf_r", "grf_l", "tau", "edot"):
+        assert name in tr.signals and tr.signals[name].shape[1] == tr.time.size
+    assert tr.distance > 0 and r.iterations == 1 and r.solution["x"].size == len(solver.design_names(problem.model))
+    assert r.info["time_reached"] == pytest.approx(1.2)
+    # F is the objectives evaluated on the returned trajectory
+    assert r.F[0] == pytest.approx(problem.objectives[0].evaluate(tr))
+
+
+def test_solver_fail_record_keeps_the_design(problem):
+    solver = ReflexSolver(duration=0.5, generations=1, popsize=2, workers=1, min_pelvis_height=1.5)
+    r = solver.solve(problem, W)
+    assert r.state == "FAIL" and r.status == "fell:fall_pelvis_height" and "x" in r.solution
+
+
+def test_warm_start_starts_from_the_given_design(problem):
+    solver = ReflexSolver(duration=0.4, generations=0, workers=1)
+    d = ReflexDesign(problem.model, timestep=0.002)
+    x = d.vector({"SOL.stance.G": 1.5, "init.speed_factor": 0.1})
+    from paretogait.records import SolveResult
+
+    warm = SolveResult(state="COMPLETE", F=np.zeros(2), solution={"x": x})
+    r = solver.solve(problem, W, warm_start=warm)
+    np.testing.assert_allclose(r.solution["x"], x)
+
+
+def test_design_files_round_trip_and_bad_files(problem, tmp_path):
+    names = ReflexSolver().design_names(problem.model)
+    x = ReflexDesign(problem.model, timestep=0.002).vector({"GAS.stance.G": 2.0})
+    p = tmp_path / "d.json"
+    save_design(p, names, x, speed=1.3)
+    np.testing.assert_allclose(load_design(p, names), x)
+    solver = ReflexSolver(initial=str(p))
+    np.testing.assert_allclose(solver.initial_design(problem.model), x)
+    with pytest.raises(InputError, match="does not exist"):
+        load_design(tmp_path / "missing.json", names)
+    (tmp_path / "bad.json").write_text("{")
+    with pytest.raises(InputError, match="not valid JSON"):
+        load_design(tmp_path / "bad.json", names)
+    (tmp_path / "other.json").write_text(json.dumps({"values": {}}))
+    with pytest.raises(InputError, match="not a reflex design file"):
+        load_design(tmp_path / "other.json", names)
+    doc = json.loads(p.read_text())
+    doc["values"]["XYZ.gain"] = 1.0
+    (tmp_path / "unknown.json").write_text(json.dumps(doc))
+    with pytest.raises(InputError, match="unknown parameter"):
+        load_design(tmp_path / "unknown.json", names)
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        ({"speed": 0.0}, "'speed'"),
+        ({"speed": -1.0}, "'speed'"),
+        ({"timestep": 0.01}, "'timestep'"),
+        ({"generations": -1}, "'generations'"),
+        ({"popsize": 1}, "'popsize'"),
+        ({"sigma0": 0.9}, "'sigma0'"),
+        ({"effort_weight": -1.0}, "'effort_weight'"),
+    ],
+)
+def test_bad_settings_are_named(kw, match):
+    with pytest.raises(InputError, match=match):
+        ReflexSolver(**kw)
