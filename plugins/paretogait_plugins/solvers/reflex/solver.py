@@ -208,6 +208,8 @@ class ReflexSolver(Solver):
     def check_model(self, model: Any) -> None:
         super().check_model(model)
         self.design(model)  # a muscle the law table does not cover is an error here
+        if self.initial:
+            self.initial_design(model)  # a missing or bad design file is an error when the study is built
 
     # ------------------------------------------------------------ solve
     def _solve(self, problem: Problem, w: np.ndarray, *, warm_start: SolveResult | None,

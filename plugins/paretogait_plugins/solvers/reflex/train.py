@@ -1,0 +1,115 @@
+"""Optimise and store a reflex design for a study: ``python -m paretogait_plugins.solvers.reflex.train``.
+
+    python -m paretogait_plugins.solvers.reflex.train studies/walking_reflex.toml \\
+        --out data/reflex/walking_1.3.json [--initial FILE] [--generations 600] \\
+        [--workers 2] [--seed 0] [--checkpoint FILE] [--until-criterion]
+
+Builds the study (model, objectives, scalarisation, normalisation and the
+``reflex`` solver's fitness settings), runs CMA-ES (:func:`.optimize.optimize`)
+for the study's first weight vector from the controller defaults (or
+``--initial``), prints the progress, and writes the best design with its
+provenance (command, seed, generations, fitness, speeds, wall time, machine)
+to ``--out``.  ``--until-criterion`` stops as soon as the best design meets
+the walking criterion (the whole duration without falling, both half-run
+speeds within the solver's ``speed_tolerance``).  ``--speed`` replaces the
+study's target speed, for a speed curriculum (running is reached from the
+walking design through intermediate speeds, each stage starting from the
+previous stage's design).  The stored designs the tests check were produced
+this way; each file records its command and the design it started from.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import shlex
+import sys
+from pathlib import Path
+
+import numpy as np
+
+
+def main(argv: list[str] | None = None) -> int:
+    from paretogait.config import PluginSpec, load_study_file
+    from paretogait.errors import InputError
+    from paretogait.runner import build_study
+
+    from .optimize import optimize, walking_criterion
+    from .solver import ReflexSolver, load_design, save_design
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("study", type=Path)
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--initial", default=None, help="design file to start from (default: the controller defaults)")
+    ap.add_argument("--generations", type=int, default=600)
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--sigma0", type=float, default=None, help="default: the study's solver sigma0 x 2")
+    ap.add_argument("--checkpoint", type=Path, default=None)
+    ap.add_argument("--until-criterion", action="store_true")
+    ap.add_argument("--speed", type=float, default=None,
+                    help="target speed instead of the study's (a stage of a speed curriculum)")
+    args = ap.parse_args(argv)
+    try:
+        spec = load_study_file(args.study)
+        # the study's own initial design may be the file being produced: start from --initial instead
+        params = {**spec.solver.params, "initial": ""}
+        if args.speed is not None:
+            params["speed"] = args.speed
+        spec = spec.model_copy(update={"solver": PluginSpec(name=spec.solver.name, **params)})
+        built = build_study(spec)
+        solver = built.solver
+        if not isinstance(solver, ReflexSolver):
+            raise InputError(f"study {args.study} does not use the reflex solver")
+        model = built.problem.model
+        design = solver.design(model)
+        x0 = design.space.default
+        if args.initial:
+            stored = load_design(args.initial, design.names)
+            x0 = design.space.check(np.where(np.isnan(stored), x0, stored))
+        built.search.start(built.n_obj, args.seed)
+        W = built.search.ask()
+        if len(W) == 0:
+            raise InputError(f"study {args.study}: its search proposes no weights")
+        w = np.asarray(W[0], dtype=float)
+    except InputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    settings = solver.fitness_settings()
+    speed = settings.speed
+    sigma0 = args.sigma0 if args.sigma0 is not None else min(0.5, 2 * float(solver.sigma0))
+
+    def progress(row: dict[str, float]) -> None:
+        g = int(row["generation"])
+        if g <= 3 or g % 10 == 0:
+            print(f"gen {g:4d}  best {row['best_fitness']:9.4f}  gen-best {row['generation_best']:9.4f}  "
+                  f"sigma {row['sigma']:.3f}  t {row['time_reached']:5.2f} s  "
+                  f"v {row['speed_first']:.2f}/{row['speed_second']:.2f} m/s  effort {row['effort']:.3f}  "
+                  f"{row['wall_time']:7.1f} s", flush=True)
+
+    stop = (lambda s: walking_criterion(s, speed, float(solver.speed_tolerance))) if args.until_criterion else None
+    res = optimize(built.problem, w, settings, x0=x0, sigma0=sigma0, popsize=int(solver.popsize) or None,
+                   max_generations=args.generations, seed=args.seed, workers=args.workers,
+                   checkpoint=args.checkpoint, stop_when=stop,
+                   controller_options={"contact_threshold": float(solver.contact_threshold)}, progress=progress)
+    s = res.score
+    print(f"stop: {res.stop} after {res.generations} generations, {res.evaluations} simulations, "
+          f"{res.wall_time:.1f} s; best: {s.status} t={s.time_reached:.2f} s "
+          f"v={s.speed_first:.3f}/{s.speed_second:.3f} m/s fitness={s.fitness:.4f}")
+    save_design(
+        args.out, res.names, res.x,
+        study=str(args.study), speed=speed, duration=settings.duration, timestep=settings.timestep,
+        weights=w.tolist(), fitness=s.fitness, status=s.status, time_reached=s.time_reached,
+        speed_first_half=s.speed_first, speed_second_half=s.speed_second, objectives=[float(v) for v in s.J],
+        generations=res.generations, evaluations=res.evaluations, stop=res.stop, seed=args.seed,
+        wall_time_s=round(res.wall_time, 1), initial=args.initial or "controller defaults",
+        command="python -m paretogait_plugins.solvers.reflex.train " + " ".join(shlex.quote(a) for a in (argv or sys.argv[1:])),
+        machine=f"{platform.machine()} {os.cpu_count()} cores, Python {platform.python_version()}",
+    )
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,92 @@
+"""A reflex study through the CLI, stored like every study; bad reflex input is a one-line error."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from typer.testing import CliRunner
+
+from paretogait.cli import app
+from paretogait.storage import StudyStore
+
+STUDY = """
+[study]
+name = "reflex_tiny"
+seed = 3
+
+[model]
+name = "gait2d"
+body_mass = 62.0
+height = 1.70
+
+[[objectives]]
+name = "metabolic_rate"
+
+[[objectives]]
+name = "torque_effort"
+
+[scalarization]
+name = "weighted_sum"
+
+[normalization]
+kind = "fixed"
+utopia = [0.0, 0.0]
+nadir = [5.0e5, 1.0]
+
+[solver]
+name = "reflex"
+speed = 1.3
+duration = 1.2
+generations = 2
+popsize = 4
+workers = 1
+{extra}
+
+[search]
+name = "fixed"
+weights = [[0.5, 0.5], [0.8, 0.2]]
+
+[executor]
+kind = "serial"
+"""
+
+
+def write(tmp_path: Path, extra: str = "") -> Path:
+    p = tmp_path / "reflex.toml"
+    p.write_text(STUDY.replace("{extra}", extra))
+    return p
+
+
+def test_reflex_study_runs_and_stores_the_record(tmp_path: Path) -> None:
+    out = tmp_path / "r.h5"
+    res = CliRunner().invoke(app, ["study", "run", str(write(tmp_path)), "--out", str(out), "--quiet"])
+    assert res.exit_code == 0, res.output
+    with StudyStore.open(out) as st:
+        cols = st.read_columns()
+        assert list(cols["state"]) == ["COMPLETE", "COMPLETE"]
+        for eid in cols["eval_id"]:
+            traj = st.read_trajectory(int(eid))
+            assert traj is not None and "grf_r" in traj.signals and traj.time[-1] > 1.0
+            sol = st.read_solution(int(eid))
+            assert sol["x"].size == 73
+            info = st.read_info(int(eid))
+            assert info["time_reached"] > 1.19 and info["generations"] == 2
+        F = np.asarray(cols["F"], dtype=float)
+        assert F.shape == (2, 2) and np.all(np.isfinite(F))
+    show = CliRunner().invoke(app, ["study", "show", str(out)])
+    assert show.exit_code == 0 and "reflex_tiny" in show.output
+
+
+def test_missing_design_file_is_a_one_line_error(tmp_path: Path) -> None:
+    res = CliRunner().invoke(app, ["study", "run", str(write(tmp_path, 'initial = "nope.json"')),
+                                   "--out", str(tmp_path / "x.h5")])
+    assert res.exit_code == 2
+    assert "initial design file" in res.output and "does not exist" in res.output
+    assert not (tmp_path / "x.h5").exists()
+
+
+def test_bad_reflex_setting_is_a_one_line_error(tmp_path: Path) -> None:
+    res = CliRunner().invoke(app, ["study", "run", str(write(tmp_path, "timestep = 0.05")),
+                                   "--out", str(tmp_path / "x.h5")])
+    assert res.exit_code == 2 and "'timestep'" in res.output
