@@ -90,3 +90,18 @@ def test_bad_reflex_setting_is_a_one_line_error(tmp_path: Path) -> None:
     res = CliRunner().invoke(app, ["study", "run", str(write(tmp_path, "timestep = 0.05")),
                                    "--out", str(tmp_path / "x.h5")])
     assert res.exit_code == 2 and "'timestep'" in res.output
+
+
+def test_model_with_a_muscle_the_controller_does_not_cover_is_a_one_line_error(tmp_path: Path) -> None:
+    from paretogait_plugins.models.gait2d import default_parameter_file
+
+    text = default_parameter_file().read_text().replace("[muscles.soleus]", "[muscles.plantaris]")
+    (tmp_path / "params.toml").write_text(text)
+    study = write(tmp_path).read_text().replace(
+        'height = 1.70', f'height = 1.70\nparameter_file = "{tmp_path / "params.toml"}"'
+    )
+    (tmp_path / "uncovered.toml").write_text(study)
+    res = CliRunner().invoke(app, ["study", "run", str(tmp_path / "uncovered.toml"), "--out", str(tmp_path / "u.h5")])
+    assert res.exit_code == 2, res.output
+    assert "plantaris_r" in res.output and "not covered by the reflex controller" in res.output
+    assert len(res.output.strip().splitlines()) == 1

@@ -206,8 +206,13 @@ class ReflexSolver(Solver):
         return design.space.check(x)
 
     def check_model(self, model: Any) -> None:
+        from .parameters import UncoveredMuscleError
+
         super().check_model(model)
-        self.design(model)  # a muscle the law table does not cover is an error here
+        try:
+            self.design(model)  # a muscle the law table does not cover is an error here
+        except UncoveredMuscleError as exc:
+            raise InputError(f"reflex: {exc}") from None
         if self.initial:
             self.initial_design(model)  # a missing or bad design file is an error when the study is built
 
