@@ -231,12 +231,24 @@ class Objective(Plugin):
                     f"(it has: {', '.join(sorted(trajectory.signals))})"
                 )
         data = [np.atleast_2d(np.asarray(trajectory.signals[n], dtype=float)) for n in names]
-        syms = {n: ca.SX.sym(n, d.shape[0]) for n, d in zip(names, data)}
-        f = ca.Function("integrand", [syms[n] for n in names], [self.integrand(syms)])
         n_nodes = data[0].shape[1] if data else 1
+        # The integrand Function and its map are cached per signal sizes and node count
+        # (an objective evaluated on many trajectories, as in a CMA-ES loop, builds them once).
+        key = (tuple(names), tuple(d.shape[0] for d in data))
+        cache = self.__dict__.setdefault("evaluate_cache_", {})
+        f = cache.get(key)
+        if f is None:
+            syms = {n: ca.SX.sym(n, d.shape[0]) for n, d in zip(names, data)}
+            f = cache[key] = ca.Function("integrand", [syms[n] for n in names], [self.integrand(syms)])
         if self.kind == "terminal":
             return float(f(*[d[:, -1] for d in data]))
-        values = np.asarray(f.map(n_nodes)(*data)).ravel()
+        fm = cache.get((key, n_nodes))
+        if fm is None:
+            if len(cache) > 16:
+                cache.clear()
+                cache[key] = f
+            fm = cache[(key, n_nodes)] = f.map(n_nodes)
+        values = np.asarray(fm(*data)).ravel()
         t = np.asarray(trajectory.time, dtype=float)
         total = float(np.trapezoid(values, t))
         if self.per_distance:

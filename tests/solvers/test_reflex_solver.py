@@ -185,3 +185,34 @@ def test_design_files_round_trip_and_bad_files(problem, tmp_path):
 def test_bad_settings_are_named(kw, match):
     with pytest.raises(InputError, match=match):
         ReflexSolver(**kw)
+
+
+def test_fast_signals_equal_the_casadi_signals(problem):
+    """The CMA-ES loop's compiled path to edot, lMtilde, vM... equals the CasADi view's signals."""
+    from paretogait_plugins.solvers.reflex.record import FAST_SIGNALS, FastSignals, _signals, signals_function
+
+    s = FitnessSettings(speed=1.3, duration=0.6)
+    d = ReflexDesign(problem.model, timestep=s.timestep)
+    res = Evaluator(problem, s, d).simulate(d.space.default)
+    keep = np.arange(0, len(res.time), 3)
+    names = tuple(sorted(FAST_SIGNALS))
+    fast = _signals(problem.model, res, keep, FastSignals(problem.model, names))
+    slow = _signals(problem.model, res, keep, signals_function(problem.model, names))
+    assert set(fast) == set(slow) == set(names)
+    for k in names:
+        np.testing.assert_allclose(fast[k], slow[k], rtol=1e-9, atol=1e-9, err_msg=k)
+    assert np.ptp(fast["edot"]) > 1.0  # a moving, metabolising model
+
+
+def test_objective_evaluate_caches_its_functions_and_stays_correct():
+    from paretogait.records import Trajectory
+
+    obj = MetabolicRate()
+    t1 = Trajectory(time=[0.0, 1.0], distance=1.0, signals={"edot": [[30.0, 30.0], [40.0, 40.0]]})
+    t2 = Trajectory(time=[0.0, 0.5, 1.0], distance=2.0, signals={"edot": [[10.0, 10.0, 10.0], [0.0, 0.0, 0.0]]})
+    assert obj.evaluate(t1) == pytest.approx(2500.0)
+    assert obj.evaluate(t2) == pytest.approx(50.0)  # a new node count after a cached one
+    assert obj.evaluate(t1) == pytest.approx(2500.0)
+    import pickle
+
+    assert "evaluate_cache_" not in pickle.loads(pickle.dumps(obj)).__dict__

@@ -37,7 +37,7 @@ from numba import njit
 if TYPE_CHECKING:  # pragma: no cover
     from .parameters import Parameters
 
-__all__ = ["CompiledForces", "ModelArrays", "forward_forces_kernel", "activation_step_kernel"]
+__all__ = ["CompiledForces", "ModelArrays", "forward_forces_kernel", "muscle_states_kernel", "activation_step_kernel"]
 
 ModelArrays = namedtuple(
     "ModelArrays",
@@ -57,6 +57,8 @@ ModelArrays = namedtuple(
         "scalars",
         # work arrays (reused, not thread safe)
         "w_theta", "w_origin", "w_cs", "w_p", "w_dlen",
+        # per-muscle state of the last call: vM (m/s), F_ce, F_pass (N), f_L
+        "w_state",
     ],
 )
 
@@ -152,6 +154,7 @@ class CompiledForces:
             np.array([m.max_contraction_velocity for m in P.muscles]),
             pas_has, pas_k, pas_th, pas_d, scalars,
             np.zeros(nb), np.zeros((nb, 2)), np.zeros((nb, 2)), np.zeros((npt, 4)), np.zeros((1, nq)),
+            np.zeros((nm, 4)),
         )
         self._tau = np.zeros(nq)
         self._F = np.zeros(nm)
@@ -175,6 +178,13 @@ class CompiledForces:
             self._tau, self._F, self._lMt, self._lMT, self._R,
         )
         return self._lMT.copy(), self._R.copy()
+
+    def muscle_states(self, Q: np.ndarray, QD: np.ndarray, A: np.ndarray) -> dict[str, np.ndarray]:
+        """``lMtilde, vM, F_ce, F_pass, f_L`` at n states (rows of Q, QD, A), each ``(nm, n)``."""
+        Q, QD, A = (np.ascontiguousarray(x, dtype=float) for x in (Q, QD, A))
+        out = np.zeros((Q.shape[0], 5, self.nm))
+        muscle_states_kernel(Q, QD, A, self.arrays, out)
+        return {name: np.ascontiguousarray(out[:, j, :].T) for j, name in enumerate(("lMtilde", "vM", "F_ce", "F_pass", "f_L"))}
 
     def activation_step(self, e: np.ndarray, a: np.ndarray, dt: float) -> np.ndarray:
         """``a + dt * adot(e, a)`` (explicit Euler on the De Groote dynamics)."""
@@ -280,6 +290,7 @@ def forward_forces_kernel(
     cond_coord, cond_lo, cond_hi, cond_use_lo, cond_use_hi = M.cond_coord, M.cond_lo, M.cond_hi, M.cond_use_lo, M.cond_use_hi
     fmax, lopt_, lts, width, vmax = M.fmax, M.lopt, M.lts, M.width, M.vmax
     pas_has, pas_k, pas_th, pas_d = M.pas_has, M.pas_k, M.pas_th, M.pas_d
+    state = M.w_state
     # pelvis-fixed kinematics
     for b in range(theta.shape[0]):  # parents first
         p = body_parent[b]
@@ -348,6 +359,10 @@ def forward_forces_kernel(
         fm = fmax[i]
         Fi = fm * (a[i] * fL * fV + fPE + fdamp * vt) * cos_a
         F[i] = Fi
+        state[i, 0] = vt * vmax[i] * lopt
+        state[i, 1] = fm * a[i] * fL * fV
+        state[i, 2] = fm * fPE
+        state[i, 3] = fL
         for j in range(nq):
             tau[j] += R[i, j] * Fi
     for j in range(nq):
@@ -358,6 +373,24 @@ def forward_forces_kernel(
                 + k[2] * math.exp(k[3] * (q[j] - pas_th[j, 0]))
                 - pas_d[j] * qdot[j]
             )
+
+
+@njit(cache=True, error_model="numpy")
+def muscle_states_kernel(Q: np.ndarray, QD: np.ndarray, A: np.ndarray, M: tuple, out: np.ndarray) -> None:
+    """Per node k: ``out[k] = [lMtilde, vM, F_ce, F_pass, f_L]`` (5 x nm) from ``(Q[k], QD[k], A[k])``."""
+    nq, nm = Q.shape[1], A.shape[1]
+    tau, F, lMt, lMT, R = np.zeros(nq), np.zeros(nm), np.zeros(nm), np.zeros(nm), np.zeros((nm, nq))
+    ws = M.w_state
+    q, qd, a = np.zeros(nq), np.zeros(nq), np.zeros(nm)
+    for k in range(Q.shape[0]):
+        q[:] = Q[k]
+        qd[:] = QD[k]
+        a[:] = A[k]
+        forward_forces_kernel(q, qd, a, M, tau, F, lMt, lMT, R)
+        for i in range(nm):
+            out[k, 0, i] = lMt[i]
+            for j in range(4):
+                out[k, j + 1, i] = ws[i, j]
 
 
 @njit(cache=True, error_model="numpy")

@@ -90,13 +90,23 @@ class Evaluator:
             max_trunk_angle=s.max_trunk_angle,
         )
 
-    def objectives(self, res: Any) -> tuple[np.ndarray, Any, dict[str, float]]:
-        """Raw objective vector ``J``, the trajectory and its gait figures."""
-        from .record import trajectory_from_simulation
+    def objectives(self, res: Any, *, all_signals: bool = False) -> tuple[np.ndarray, Any, dict[str, float]]:
+        """Raw objective vector ``J``, the trajectory and its gait figures.
 
+        Only the signals the objectives read are computed unless ``all_signals``.
+        """
+        from .record import FAST_SIGNALS, FastSignals, signals_function, trajectory_from_simulation
+
+        fn = None
+        if not all_signals:
+            if getattr(self, "_signals_fn", None) is None:
+                need = tuple(sorted({n for obj in self.problem.objectives for n in obj.required_signals()}))
+                self._signals_fn = (FastSignals(self.problem.model, need) if set(need) <= FAST_SIGNALS
+                                    else signals_function(self.problem.model, need))
+            fn = self._signals_fn
         traj, figures = trajectory_from_simulation(
             self.problem.model, res, record_every=self.settings.record_every,
-            contact_threshold=self.settings.contact_threshold,
+            contact_threshold=self.settings.contact_threshold, signals=fn,
         )
         J = np.array([obj.evaluate(traj) for obj in self.problem.objectives], dtype=float)
         return J, traj, figures

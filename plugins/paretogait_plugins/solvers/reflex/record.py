@@ -23,7 +23,7 @@ from paretogait.records import Trajectory
 
 from .simulate import SimulationResult
 
-__all__ = ["contact_mask", "heel_strikes", "trajectory_from_simulation", "gait_figures"]
+__all__ = ["FAST_SIGNALS", "FastSignals", "contact_mask", "heel_strikes", "signals_function", "trajectory_from_simulation", "gait_figures"]
 
 
 def contact_mask(t: np.ndarray, fy: np.ndarray, threshold: float, min_gap: float = 0.05) -> np.ndarray:
@@ -57,19 +57,107 @@ def heel_strikes(t: np.ndarray, fy: np.ndarray, threshold: float, min_gap: float
     return t[i] + frac * (t[i + 1] - t[i])
 
 
-def _signals(model: Any, res: SimulationResult, keep: np.ndarray) -> dict[str, np.ndarray]:
+#: Signals the simulation records itself (MuJoCo's contact forces, the applied muscle forces).
+_FROM_SIMULATION = ("grf_r", "grf_l", "F_muscle")
+
+
+def signals_function(model: Any, names: tuple[str, ...] | None = None) -> tuple[Any, list[str]]:
+    """The CasADi view's ``signals`` restricted to ``names`` (all when ``None``), and its output names.
+
+    Restricting matters in the CMA-ES loop: the full set costs about as much
+    as the simulation itself, the metabolic rate alone a fraction of it.
+    """
+    import casadi as ca
+
     view = model.casadi_view()
+    full = view.functions["signals"]
+    all_names = list(view.info["signal_names"])
+    if names is None:
+        return full, all_names
+    unknown = sorted(set(names) - set(all_names))
+    if unknown:
+        raise KeyError(f"model has no signal(s) {unknown}")
+    keep = [n for n in all_names if n in names]
+    syms = [ca.SX.sym(full.name_in(i), full.size1_in(i)) for i in range(full.n_in())]
+    outs = full.call(syms)
+    return ca.Function("signals_subset", syms, [outs[all_names.index(n)] for n in keep]), keep
+
+
+#: Signals :class:`FastSignals` computes without the CasADi view's ``signals`` function.
+FAST_SIGNALS = frozenset({"q", "qdot", "a", "e", "a_torque", "e_torque", "a_arms", "e_arms", "F_muscle",
+                          "grf_r", "grf_l", "lMtilde", "vM", "edot"})
+
+
+class FastSignals:
+    """The signals of :data:`FAST_SIGNALS` from the compiled muscle states (the CMA-ES loop's path).
+
+    Fibre lengths, velocities and forces come from
+    :meth:`~paretogait_plugins.models.gait2d.compiled.CompiledForces.muscle_states`;
+    ``edot`` from the same Bhargava et al. (2004) expressions as the CasADi
+    view (``metabolics.bhargava2004``) on those states.  Equal to the CasADi
+    path to round-off (tested); several times cheaper than the full
+    ``signals`` Function, whose muscle geometry is interpreted per node.
+    """
+
+    def __init__(self, model: Any, names: tuple[str, ...]) -> None:
+        import casadi as ca
+
+        from paretogait_plugins.models.gait2d.compiled import CompiledForces
+        from paretogait_plugins.models.gait2d.metabolics import bhargava2004
+
+        self.names = tuple(names)
+        P = model.parameters()
+        self.compiled = CompiledForces(P)
+        nm = len(P.muscles)
+        sym = {k: ca.SX.sym(k, nm) for k in ("e", "a", "lMtilde", "vM", "F_ce", "F_pass", "f_L")}
+        edot = bhargava2004(
+            sym["e"], sym["a"], sym["lMtilde"], sym["vM"], sym["F_ce"], sym["F_pass"], sym["f_L"],
+            ca.DM([m.max_isometric_force for m in P.muscles]), ca.DM([m.mass for m in P.muscles]),
+            ca.DM([m.slow_twitch for m in P.muscles]), P.muscle_model["metabolic_smoothing"],
+        )[0]
+        self._edot = ca.Function("edot_from_states", list(sym.values()), [edot])
+        self._arms = list(model.casadi_view().info["arm_actuator_index"])
+        self._maps: dict[int, Any] = {}
+
+    def __call__(self, res: SimulationResult, keep: np.ndarray) -> dict[str, np.ndarray]:
+        out: dict[str, np.ndarray] = {}
+        base = {"q": res.q, "qdot": res.qdot, "a": res.a, "e": res.e, "a_torque": res.a_torque,
+                "e_torque": res.e_torque, "F_muscle": res.F, "grf_r": res.grf_r, "grf_l": res.grf_l}
+        for k, v in base.items():
+            if k in self.names:
+                out[k] = v[keep].T.copy()
+        if "a_arms" in self.names:
+            out["a_arms"] = res.a_torque[keep][:, self._arms].T.copy()
+        if "e_arms" in self.names:
+            out["e_arms"] = res.e_torque[keep][:, self._arms].T.copy()
+        if {"lMtilde", "vM", "edot"} & set(self.names):
+            st = self.compiled.muscle_states(res.q[keep], res.qdot[keep], res.a[keep])
+            for k in ("lMtilde", "vM"):
+                if k in self.names:
+                    out[k] = st[k]
+            if "edot" in self.names:
+                n = keep.size
+                if n not in self._maps:
+                    self._maps = {n: self._edot.map(n)}
+                out["edot"] = np.asarray(self._maps[n](res.e[keep].T, res.a[keep].T, st["lMtilde"], st["vM"],
+                                                           st["F_ce"], st["F_pass"], st["f_L"]), dtype=float)
+        return out
+
+
+def _signals(model: Any, res: SimulationResult, keep: np.ndarray, fn: Any = None) -> dict[str, np.ndarray]:
+    if isinstance(fn, FastSignals):
+        return fn(res, keep)
+    f_all, names = fn if fn is not None else signals_function(model)
     dt = res.time[1] - res.time[0] if len(res.time) > 1 else 1.0
     qddot = np.gradient(res.qdot, dt, axis=0) if len(res.time) > 1 else np.zeros_like(res.qdot)
     n = keep.size
-    f = view.functions["signals"].map(n)
-    outs = f(res.q[keep].T, res.qdot[keep].T, qddot[keep].T, res.a[keep].T, res.e[keep].T,
-             res.a_torque[keep].T, res.e_torque[keep].T)
-    names = view.info["signal_names"]
+    outs = f_all.map(n)(res.q[keep].T, res.qdot[keep].T, qddot[keep].T, res.a[keep].T, res.e[keep].T,
+                        res.a_torque[keep].T, res.e_torque[keep].T)
+    outs = outs if isinstance(outs, (list, tuple)) else [outs]
     sig = {name: np.asarray(v, dtype=float).reshape(-1, n) for name, v in zip(names, outs)}
-    sig["grf_r"] = res.grf_r[keep].T.copy()  # MuJoCo's contact, not the CasADi view's
-    sig["grf_l"] = res.grf_l[keep].T.copy()
-    sig["F_muscle"] = res.F[keep].T.copy()
+    for name, arr in (("grf_r", res.grf_r), ("grf_l", res.grf_l), ("F_muscle", res.F)):
+        if fn is None or name in sig:  # MuJoCo's contact and the applied forces, not the CasADi view's
+            sig[name] = arr[keep].T.copy()
     return sig
 
 
@@ -104,16 +192,26 @@ def gait_figures(model: Any, t: np.ndarray, grf_r: np.ndarray, grf_l: np.ndarray
 
 
 def trajectory_from_simulation(
-    model: Any, res: SimulationResult, *, record_every: int = 5, contact_threshold: float = 20.0
+    model: Any,
+    res: SimulationResult,
+    *,
+    record_every: int = 5,
+    contact_threshold: float = 20.0,
+    signals: Any = None,
 ) -> tuple[Trajectory, dict[str, float]]:
-    """The :class:`Trajectory` of a simulation and its gait figures (see the module docstring)."""
+    """The :class:`Trajectory` of a simulation and its gait figures (see the module docstring).
+
+    ``signals``: a :func:`signals_function` pair or a :class:`FastSignals` to
+    record only some signals (the CMA-ES loop); ``None`` records all of them
+    (the study record).
+    """
     n = len(res.time)
     if n < 2:
         raise ValueError("a simulation of fewer than two steps has no trajectory")
     keep = np.arange(0, n, max(1, int(record_every)))
     if keep[-1] != n - 1:
         keep = np.r_[keep, n - 1]
-    sig = _signals(model, res, keep)
+    sig = _signals(model, res, keep, signals)
     info_sig = model.signals()
     labels = {k: info_sig[k].labels for k in sig}
     units = {k: info_sig[k].unit for k in sig}

@@ -261,7 +261,7 @@ class ReflexSolver(Solver):
                                      status=f"fell:{res.status}", iterations=opt.generations)
             out.solution, out.info = solution, info
             return out
-        J, traj, figures = ev.objectives(res)
+        J, traj, figures = ev.objectives(res, all_signals=True)
         info.update(figures)
         return SolveResult(state="COMPLETE", F=J, status=f"cma:{opt.stop}", iterations=opt.generations,
                            trajectory=traj, solution=solution, info=info)
