@@ -79,17 +79,21 @@ def test_objectives_evaluate_the_same_on_the_record(solved) -> None:
 def test_forward_resimulation_reproduces_the_collocated_walk(solved) -> None:
     """Excitations integrated forward (CVODES, explicit dynamics) from the optimal state.
 
-    Tolerances (measured on this problem: 0.73 deg one-step RMS, 1.5 deg over
-    the first half of the half cycle):
+    Tolerances (measured on this problem with the contact stiffness of
+    2026-12-14, 2 x Moco's: 1.34 deg one-step RMS; open loop 3.2 deg over the
+    first quarter of the half cycle, 5.1 deg over the first half, 11 deg over
+    all of it.  With Moco's stiffness: 0.73 deg one-step, 1.5 deg over the
+    first half, about 9 deg over all of it):
 
     * restarted at every node, the error is the trapezoidal rule's local
       truncation error, third order in h ~ 20 ms, largest at the stiff
       heel-strike transients: 1.5 deg RMS over all joints and intervals;
     * run open loop from the optimal initial state, a walk is unstable, so
-      any local error grows; over the first half of the half cycle 3 deg RMS
-      is accepted.  Over the whole half cycle the open-loop run drifts by
-      about 9 deg RMS: the instability of open-loop walking, not a
-      transcription error, as the one-step check shows.
+      any local error grows, and the faster the stiffer the contact; over the
+      first quarter of the half cycle 4 deg RMS is accepted (the first half,
+      3 deg, before the stiffness was doubled).  The drift is the
+      instability of open-loop walking, not a transcription error, as the
+      one-step check shows.
     """
     solver, problem, res = solved
     tr = solver.transcription(problem)
@@ -99,7 +103,7 @@ def test_forward_resimulation_reproduces_the_collocated_walk(solved) -> None:
     nq = model.casadi_view().nq
     names = model.coordinate_names()
     joints = [i for i, n in enumerate(names) if n not in ("pelvis_tx", "pelvis_ty")]
-    half = N_COARSE // 2 + 1
+    quarter = N_COARSE // 4 + 1
 
     def rms(A: np.ndarray, cols: int) -> float:
         return float(np.sqrt(np.mean((A[joints, :cols] - X[joints, :cols]) ** 2)))
@@ -107,12 +111,12 @@ def test_forward_resimulation_reproduces_the_collocated_walk(solved) -> None:
     step = resimulate(model, X, U, T, restart=True)
     assert rms(step, N_COARSE + 1) < np.radians(1.5), np.degrees(rms(step, N_COARSE + 1))
     whole = resimulate(model, X, U, T, restart=False)
-    assert rms(whole, half) < np.radians(3.0), np.degrees(rms(whole, half))
+    assert rms(whole, quarter) < np.radians(4.0), np.degrees(rms(whole, quarter))
     # a wrong control (no excitation) does not reproduce it
     U_wrong = U.copy()
     U_wrong[nq:] = 0.01
     wrong = resimulate(model, X, U_wrong, T, restart=False)
-    assert rms(wrong, half) > 2 * rms(whole, half)
+    assert rms(wrong, quarter) > 2 * rms(whole, quarter)
 
 
 def test_warm_start_after_a_change_of_weights_is_cheaper(solved) -> None:

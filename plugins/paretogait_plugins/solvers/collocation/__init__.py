@@ -46,10 +46,14 @@ class Collocation(Solver):
       reference when the study has one with joint angles, else standing).
     * ``tol``, ``max_iter``, ``hessian`` (``"exact"`` or
       ``"limited-memory"``): IPOPT settings.
-    * ``regularization``: weight of the small mean-squared (scaled) joint
-      acceleration and torque-excitation term added to every scalarised
-      objective, so that objectives that do not involve those controls stay
-      well posed (documented in the solver README).
+    * ``regularization``: weight of the mean-squared (scaled) joint
+      acceleration term added to every scalarised objective, so that
+      objectives that do not involve those controls stay well posed
+      (docs/collocation.md).
+    * ``torque_regularization``: weight of the mean-squared torque-actuator
+      excitation term (lumbar, arms); ``None``: the value of
+      ``regularization``.  No seed objective involves the lumbar actuator, so
+      the gait studies set 1.0 (docs/collocation.md, "Physiology").
     * ``contact_threshold`` (N): vertical force above which a foot is in
       contact (gait events, stance fraction).
     """
@@ -62,7 +66,8 @@ class Collocation(Solver):
                  guess: Literal["auto", "standing", "random", "reference"] = "auto",
                  tol: float = 1e-4, max_iter: int = 2000,
                  hessian: Literal["exact", "limited-memory"] = "exact",
-                 regularization: float = 1e-3, contact_threshold: float = 20.0,
+                 regularization: float = 1e-3, torque_regularization: float | None = None,
+                 contact_threshold: float = 20.0,
                  print_level: int = 0) -> None:
         if not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
             raise InputError(f"The 'speed' parameter of collocation must be > 0 m/s; got {speed}")
@@ -90,6 +95,7 @@ class Collocation(Solver):
         self.max_iter = max_iter
         self.hessian = hessian
         self.regularization = regularization
+        self.torque_regularization = torque_regularization
         self.contact_threshold = contact_threshold
         self.print_level = print_level
 
@@ -137,7 +143,8 @@ class Collocation(Solver):
         tr = build_transcription(
             problem, speed=float(self.speed), mesh_intervals=self.mesh_intervals,
             scheme=self.scheme, duration=self.duration_bounds(),
-            regularization=self.regularization, x_bounds=xb, u_bounds=ub,
+            regularization=self.regularization,
+            torque_regularization=self.torque_regularization, x_bounds=xb, u_bounds=ub,
             x_scale=xs, u_scale=us, symbolic="SX",
         )
         base = {

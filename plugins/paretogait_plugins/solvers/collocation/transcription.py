@@ -177,6 +177,7 @@ def node_functions(problem: Problem) -> dict[str, Any]:
 
 def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, scheme: str,
                         duration: tuple[float, float], regularization: float,
+                        torque_regularization: float | None = None,
                         x_bounds: tuple[np.ndarray, np.ndarray],
                         u_bounds: tuple[np.ndarray, np.ndarray],
                         x_scale: np.ndarray, u_scale: np.ndarray,
@@ -314,12 +315,13 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
         g.append(c)
         lbg.append(np.array([-np.inf]))
         ubg.append(np.array([0.0]))
-    if regularization > 0:
+    w_torque = regularization if torque_regularization is None else torque_regularization
+    if regularization > 0 or w_torque > 0:
         # small, documented regularisation: mean squared scaled accelerations and
         # torque excitations, so that objectives that ignore them stay well posed
         Uz = ca.reshape(V[index["U"]], nu, N + 1)
-        f = f + regularization * (ca.sumsqr(Uz[:nq, :]) / (nq * (N + 1))
-                                  + ca.sumsqr(Uz[nq + nm :, :]) / (max(na, 1) * (N + 1)))
+        f = f + (regularization * ca.sumsqr(Uz[:nq, :]) / (nq * (N + 1))
+                 + w_torque * ca.sumsqr(Uz[nq + nm :, :]) / (max(na, 1) * (N + 1)))
 
     # ------------------------------------------------------------- bounds
     lbx = np.full(n_var, -np.inf)
