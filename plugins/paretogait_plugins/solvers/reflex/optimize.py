@@ -11,6 +11,11 @@
   running solves in parallel), candidates are scored in the calling process.
 * **Seeded**: ``seed`` fixes CMA-ES's sampling; the simulation is
   deterministic, so a run is reproducible.
+* **Elitist** (``elitist=True``, cma's ``CMA_elitist``): the best design so
+  far stays in the population.  The reflex landscape is rugged (a small step
+  from a design that runs 10 s often falls); without elitism the search
+  distribution can drift away from a lucky best and stall, which is what the
+  speed-curriculum stages of running did.
 * **Resumable**: with ``checkpoint`` (a file path) the strategy, the best
   design and the history are written (atomically) after every generation; a
   later call with the same problem, settings, weights and seed resumes from
@@ -113,6 +118,7 @@ def optimize(
     stop_when: Callable[[CandidateScore], bool] | None = None,
     controller_options: dict | None = None,
     progress: Callable[[dict[str, float]], None] | None = None,
+    elitist: bool = False,
 ) -> OptimizationResult:
     """CMA-ES on the reflex design (see the module docstring); returns the best design found."""
     import cma
@@ -131,7 +137,7 @@ def optimize(
     lam = int(popsize) if popsize else 4 + int(3 * np.log(n))
     if lam < 2:
         raise InputError(f"reflex: popsize must be >= 2; got {lam}")
-    key = _fingerprint(problem, settings, names, w, seed, lam, sigma0)
+    key = _fingerprint(problem, settings, names, w, seed, lam, sigma0) + ("-elitist" if elitist else "")
     path = Path(checkpoint) if checkpoint else None
     state: dict[str, Any] | None = None
     if path is not None and path.exists():
@@ -147,7 +153,7 @@ def optimize(
             )
     if state is None:
         opts = {"bounds": [0.0, 1.0], "popsize": lam, "seed": int(seed) + 1, "verbose": -9,
-                "maxiter": 10**9, "tolx": 1e-8, "tolfun": 1e-9}
+                "maxiter": 10**9, "tolx": 1e-8, "tolfun": 1e-9, "CMA_elitist": bool(elitist)}
         es = cma.CMAEvolutionStrategy(z0, sigma0, opts)
         state = {"fingerprint": key, "es": es, "generation": 0, "evaluations": 0, "best_x": design.to_x(z0),
                  "best": None, "history": [], "stop": ""}

@@ -48,6 +48,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sigma0", type=float, default=None, help="default: the study's solver sigma0 x 2")
     ap.add_argument("--checkpoint", type=Path, default=None)
     ap.add_argument("--until-criterion", action="store_true")
+    ap.add_argument("--elitist", action="store_true", help="keep the best design in the population (CMA_elitist)")
+    ap.add_argument("--popsize", type=int, default=None, help="default: the study's solver popsize")
     ap.add_argument("--speed", type=float, default=None,
                     help="target speed instead of the study's (a stage of a speed curriculum)")
     args = ap.parse_args(argv)
@@ -89,7 +91,8 @@ def main(argv: list[str] | None = None) -> int:
                   f"{row['wall_time']:7.1f} s", flush=True)
 
     stop = (lambda s: walking_criterion(s, speed, float(solver.speed_tolerance))) if args.until_criterion else None
-    res = optimize(built.problem, w, settings, x0=x0, sigma0=sigma0, popsize=int(solver.popsize) or None,
+    popsize = args.popsize if args.popsize else (int(solver.popsize) or None)
+    res = optimize(built.problem, w, settings, x0=x0, sigma0=sigma0, popsize=popsize, elitist=args.elitist,
                    max_generations=args.generations, seed=args.seed, workers=args.workers,
                    checkpoint=args.checkpoint, stop_when=stop,
                    controller_options={"contact_threshold": float(solver.contact_threshold)}, progress=progress)
@@ -103,6 +106,7 @@ def main(argv: list[str] | None = None) -> int:
         weights=w.tolist(), fitness=s.fitness, status=s.status, time_reached=s.time_reached,
         speed_first_half=s.speed_first, speed_second_half=s.speed_second, objectives=[float(v) for v in s.J],
         generations=res.generations, evaluations=res.evaluations, stop=res.stop, seed=args.seed,
+        elitist=bool(args.elitist), popsize=res.evaluations // max(res.generations, 1),
         wall_time_s=round(res.wall_time, 1), initial=args.initial or "controller defaults",
         command="python -m paretogait_plugins.solvers.reflex.train " + " ".join(shlex.quote(a) for a in (argv or sys.argv[1:])),
         machine=f"{platform.machine()} {os.cpu_count()} cores, Python {platform.python_version()}",
