@@ -216,3 +216,16 @@ def test_objective_evaluate_caches_its_functions_and_stays_correct():
     import pickle
 
     assert "evaluate_cache_" not in pickle.loads(pickle.dumps(obj)).__dict__
+
+
+def test_knee_limit_penalty_adds_the_mean_squared_hyperextension(problem):
+    s0 = FitnessSettings(speed=1.3, duration=1.0)
+    d = ReflexDesign(problem.model, timestep=s0.timestep)
+    base = Evaluator(problem, s0, d).score(d.space.default, W)
+    ev = Evaluator(problem, replace(s0, limit_penalty=2.0, knee_limit=-0.2), d)
+    res = ev.simulate(d.space.default)
+    c = res.coordinate_names
+    expected = sum(np.mean((np.maximum(res.q[:, c.index(k)] + 0.2, 0) / 0.1) ** 2)
+                   for k in ("knee_angle_r", "knee_angle_l"))
+    assert expected > 0
+    assert ev.score(d.space.default, W).fitness == pytest.approx(base.fitness + 2.0 * expected, rel=1e-12)

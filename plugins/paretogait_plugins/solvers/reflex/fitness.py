@@ -8,6 +8,7 @@ at ``t_end`` (T when it did not fall)::
     fitness = fall_penalty  * (1 - t_end / T)
             + speed_penalty * mean over the two halves of the run of ((v_half - v_target) / v_target)^2
             + effort_weight * S(J~, w)
+            + limit_penalty * mean over the run of sum_knees ([knee_angle - knee_limit]+ / 0.1 rad)^2
 
 ``v_half`` is the mean forward pelvis speed over each half of the simulated
 interval (so that a run cannot reach the mean speed by speeding up and then
@@ -15,7 +16,11 @@ slowing down), ``J`` the objectives of the study evaluated on the simulated
 trajectory (the same plugins collocation uses, integrated over the whole run
 and divided by the distance travelled), ``J~`` normalised by the study's
 normalisation and ``S`` the study's scalarisation with the weights ``w``.
-A run that falls in its first 0.5 s, or travels less than 0.1 m, gets
+The last term is SCONE's joint-limit measure (Geijtenbeek 2019: gait, effort
+and joint-limit measures, hand-weighted) applied to knee hyperextension:
+``knee_angle`` above ``knee_limit`` (rad; 0 = straight, positive = extension)
+costs 1 per (0.1 rad)^2 of mean squared excess; off by default
+(``limit_penalty = 0``).  A run that falls in its first 0.5 s, or travels less than 0.1 m, gets
 ``S = effort_cap`` (its objectives per distance are meaningless).  A
 numerical failure (NaN, MuJoCo warning, exception) scores like a fall at
 the time it happened.  The defaults give falling the largest weight, then the
@@ -41,6 +46,8 @@ class FitnessSettings:
     speed_penalty: float = 10.0
     effort_weight: float = 1.0
     effort_cap: float = 10.0
+    limit_penalty: float = 0.0
+    knee_limit: float = 0.0
     min_pelvis_height: float = 0.6
     max_trunk_angle: float = 1.0
     record_every: int = 5
@@ -136,7 +143,13 @@ class Evaluator:
                     effort = min(val, s.effort_cap)
             except Exception:  # noqa: BLE001 - a candidate that cannot be scored is capped, not fatal
                 effort = s.effort_cap
-        fitness = s.fall_penalty * (1.0 - t_end / s.duration) + s.speed_penalty * speed_err + s.effort_weight * effort
+        limit = 0.0
+        if s.limit_penalty > 0 and n:
+            for c in ("knee_angle_r", "knee_angle_l"):
+                ex = np.maximum(q[:, res.coordinate_names.index(c)] - s.knee_limit, 0.0) / 0.1
+                limit += float(np.mean(ex * ex))
+        fitness = (s.fall_penalty * (1.0 - t_end / s.duration) + s.speed_penalty * speed_err
+                   + s.effort_weight * effort + s.limit_penalty * limit)
         if not np.isfinite(fitness):
             fitness = s.fall_penalty + s.speed_penalty * 100.0 + s.effort_weight * s.effort_cap
         return CandidateScore(float(fitness), res.status, float(t_end), float(v1), float(v2), float(effort), J,

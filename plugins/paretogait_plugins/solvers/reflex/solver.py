@@ -84,7 +84,8 @@ class ReflexSolver(Solver):
       expands to the project's data folder) to start from, or ``""`` for
       the controller's defaults; a warm start from the nearest evaluated
       weights takes precedence, with ``sigma0 * warm_sigma_factor``.
-    * ``fall_penalty``, ``speed_penalty``, ``effort_weight``, ``effort_cap``:
+    * ``fall_penalty``, ``speed_penalty``, ``effort_weight``, ``effort_cap``,
+      ``limit_penalty`` and ``knee_limit`` (rad, knee hyperextension):
       the fitness terms (:mod:`.fitness`); ``min_pelvis_height`` (m) and
       ``max_trunk_angle`` (rad): what counts as a fall.
     * ``stop_at_criterion``: stop CMA-ES as soon as the best design walks the
@@ -114,6 +115,8 @@ class ReflexSolver(Solver):
         speed_penalty: float = 10.0,
         effort_weight: float = 1.0,
         effort_cap: float = 10.0,
+        limit_penalty: float = 0.0,
+        knee_limit: float = 0.0,
         min_pelvis_height: float = 0.6,
         max_trunk_angle: float = 1.0,
         stop_at_criterion: bool = False,
@@ -142,7 +145,8 @@ class ReflexSolver(Solver):
         if not (0 < warm_sigma_factor <= 1):
             raise bad("warm_sigma_factor", "in (0, 1]", warm_sigma_factor)
         for name, v in (("fall_penalty", fall_penalty), ("speed_penalty", speed_penalty),
-                        ("effort_weight", effort_weight), ("effort_cap", effort_cap)):
+                        ("effort_weight", effort_weight), ("effort_cap", effort_cap),
+                        ("limit_penalty", limit_penalty)):
             if not (math.isfinite(v) and v >= 0):
                 raise bad(name, ">= 0", v)
         if record_every < 1:
@@ -162,6 +166,8 @@ class ReflexSolver(Solver):
         self.speed_penalty = speed_penalty
         self.effort_weight = effort_weight
         self.effort_cap = effort_cap
+        self.limit_penalty = limit_penalty
+        self.knee_limit = knee_limit
         self.min_pelvis_height = min_pelvis_height
         self.max_trunk_angle = max_trunk_angle
         self.stop_at_criterion = stop_at_criterion
@@ -182,6 +188,7 @@ class ReflexSolver(Solver):
             speed=float(self.speed), duration=float(self.duration), timestep=float(self.timestep),
             fall_penalty=float(self.fall_penalty), speed_penalty=float(self.speed_penalty),
             effort_weight=float(self.effort_weight), effort_cap=float(self.effort_cap),
+            limit_penalty=float(self.limit_penalty), knee_limit=float(self.knee_limit),
             min_pelvis_height=float(self.min_pelvis_height), max_trunk_angle=float(self.max_trunk_angle),
             record_every=int(self.record_every), contact_threshold=float(self.contact_threshold),
         )
