@@ -80,7 +80,7 @@ def _run(problem, tmp_path=None, **kw):
 def test_cmaes_is_seeded_and_reproducible(problem):
     a, b = _run(problem), _run(problem)
     np.testing.assert_array_equal(a.x, b.x)
-    assert a.score.fitness == b.score.fitness and a.evaluations == 8 and a.generations == 2
+    assert a.score.fitness == b.score.fitness and a.evaluations == 8 + 1 and a.generations == 2  # + the start design
     c = _run(problem, seed=8)
     assert not np.array_equal(a.x, c.x)
 
@@ -97,7 +97,7 @@ def test_cmaes_resumes_from_its_checkpoint_at_generation_granularity(problem, tm
     first = _run(problem, max_generations=2, checkpoint=ck)
     assert ck.exists() and first.generations == 2
     resumed = _run(problem, max_generations=3, checkpoint=ck)
-    assert resumed.generations == 3 and resumed.evaluations == 12
+    assert resumed.generations == 3 and resumed.evaluations == 12 + 1
     np.testing.assert_array_equal(resumed.x, full.x)
     assert [h["best_fitness"] for h in resumed.history] == [h["best_fitness"] for h in full.history]
     with pytest.raises(InputError, match="belongs to a different optimisation"):
@@ -229,3 +229,12 @@ def test_knee_limit_penalty_adds_the_mean_squared_hyperextension(problem):
                    for k in ("knee_angle_r", "knee_angle_l"))
     assert expected > 0
     assert ev.score(d.space.default, W).fitness == pytest.approx(base.fitness + 2.0 * expected, rel=1e-12)
+
+
+def test_the_start_design_is_scored_so_the_result_is_never_worse(problem):
+    s = FitnessSettings(speed=1.3, duration=0.4)
+    d = ReflexDesign(problem.model, timestep=s.timestep)
+    x0 = d.vector({"init.speed_factor": 0.05})
+    start = Evaluator(problem, s, d).score(x0, W)
+    res = optimize(problem, W, s, x0=x0, popsize=4, max_generations=1, seed=5, workers=1)
+    assert res.score.fitness <= start.fitness + 1e-12

@@ -9,6 +9,9 @@
   builds its simulator once (:func:`paretogait.cache.worker_cache`).  With
   ``workers=1``, or when already running inside a worker process (a study
   running solves in parallel), candidates are scored in the calling process.
+* **Starts where it is told**: the start design ``x0`` is scored with the
+  first generation (outside CMA-ES's update), so the best design returned is
+  never worse than it.
 * **Seeded**: ``seed`` fixes CMA-ES's sampling; the simulation is
   deterministic, so a run is reproducible.
 * **Elitist** (``elitist=True``, cma's ``CMA_elitist``): the best design so
@@ -174,6 +177,11 @@ def optimize(
                 break
             Z = es.ask()
             X = np.array([design.to_x(z) for z in Z])
+            first = state["generation"] == 0
+            if first:
+                # the start design too (CMA-ES samples around it and would never score it):
+                # a continuation never ends worse than where it began
+                X = np.vstack([X, design.to_x(z0)[None, :]])
             if pool is None:
                 scores = _score_chunk(key, problem, settings, controller_options, X, w)
             else:
@@ -182,7 +190,7 @@ def optimize(
                         for c in chunks if c.size]
                 scores = [s for f in futs for s in f.result()]
             fit = [s.fitness for s in scores]
-            es.tell(Z, fit)
+            es.tell(Z, fit[: len(Z)])
             i = int(np.argmin(fit))
             if state["best"] is None or fit[i] < state["best"].fitness:
                 state["best"], state["best_x"] = scores[i], X[i].copy()
