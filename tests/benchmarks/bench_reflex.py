@@ -8,8 +8,9 @@
 ``rtf`` simulates the stored walking design for 10 s (the study's model,
 controller included: muscle forces, reflex laws, MuJoCo) and prints the
 real-time factor (simulated seconds per wall second) of the compiled loop at
-1 ms and 2 ms, of the NumPy reference loop, and of bare ``mj_step`` on the
-same model (no muscles, no controller), each the best of five runs after a
+1 ms and 2 ms (best and median of ``--repeat`` runs: on the 2-core virtual
+machine the same run varies by up to 50 %), of the NumPy reference loop, and
+of bare ``mj_step`` on the same model (no muscles, no controller), after a
 warm-up (Numba's compilation excluded; it is cached on disk).
 
 ``walk`` runs CMA-ES (``studies/walking_reflex.toml``'s fitness, population
@@ -85,14 +86,16 @@ def rtf(args: argparse.Namespace) -> None:
         sim = ReflexSimulation(model, timestep=dt, engine=engine)
         ctrl = ReflexController.for_model(model, timestep=dt, params=design.controller_params(x))
         sim.run(ctrl, duration=0.05, initial_state=state)  # warm-up (Numba loads its cache)
-        best, res = float("inf"), None
-        for _ in range(5 if engine == "compiled" else 2):
+        times, res = [], None
+        for _ in range(args.repeat if engine == "compiled" else 2):
             t = time.perf_counter()
             res = sim.run(ctrl, duration=dur, initial_state=state)
-            best = min(best, time.perf_counter() - t)
+            times.append(time.perf_counter() - t)
+        best, med = min(times), float(np.median(times))
         steps = len(res.time)
-        print(f"{engine:8s} dt={dt * 1e3:.0f} ms: {res.status}, {res.time_reached:.1f} s simulated in {best:.3f} s "
-              f"-> real-time factor {res.time_reached / best:6.1f}  ({best / steps * 1e6:.1f} us/step)")
+        print(f"{engine:8s} dt={dt * 1e3:.0f} ms: {res.status}, {res.time_reached:.1f} s simulated; "
+              f"real-time factor best {res.time_reached / best:6.1f} ({best / steps * 1e6:.1f} us/step), "
+              f"median {res.time_reached / med:6.1f} ({med / steps * 1e6:.1f} us/step) of {len(times)} runs")
     # bare MuJoCo on the same model and state (no muscle forces, no controller)
     sim = ReflexSimulation(model, timestep=0.002)
     m, d = sim.view.model, sim.sim.data
@@ -144,6 +147,7 @@ def main() -> None:
     a = sub.add_parser("rtf")
     a.add_argument("--study", type=Path, default=ROOT / "studies" / "walking_reflex.toml")
     a.add_argument("--design", type=Path, default=None, help="default: the study's initial design")
+    a.add_argument("--repeat", type=int, default=15, help="runs per compiled figure (best and median printed)")
     b = sub.add_parser("walk")
     b.add_argument("--study", type=Path, default=ROOT / "studies" / "walking_reflex.toml")
     b.add_argument("--workers", type=int, default=2)

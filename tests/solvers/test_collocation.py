@@ -80,7 +80,7 @@ def test_forward_resimulation_reproduces_the_collocated_walk(solved) -> None:
     """Excitations integrated forward (CVODES, explicit dynamics) from the optimal state.
 
     Tolerances (measured on this problem with the contact stiffness of
-    2026-12-14, 2 x Moco's: 1.34 deg one-step RMS; open loop 3.2 deg over the
+    2026-12-13, 2 x Moco's: 1.34 deg one-step RMS; open loop 3.2 deg over the
     first quarter of the half cycle, 5.1 deg over the first half, 11 deg over
     all of it.  With Moco's stiffness: 0.73 deg one-step, 1.5 deg over the
     first half, about 9 deg over all of it):

@@ -50,6 +50,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--until-criterion", action="store_true")
     ap.add_argument("--elitist", action="store_true", help="keep the best design in the population (CMA_elitist)")
     ap.add_argument("--popsize", type=int, default=None, help="default: the study's solver popsize")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a reflex solver setting of the study (a number), e.g. limit_penalty=1")
     ap.add_argument("--speed", type=float, default=None,
                     help="target speed instead of the study's (a stage of a speed curriculum)")
     args = ap.parse_args(argv)
@@ -59,6 +61,14 @@ def main(argv: list[str] | None = None) -> int:
         params = {**spec.solver.params, "initial": ""}
         if args.speed is not None:
             params["speed"] = args.speed
+        for item in args.set:
+            key, sep, value = item.partition("=")
+            if not sep:
+                raise InputError(f"--set {item!r}: expected KEY=VALUE")
+            try:
+                params[key.strip()] = float(value)
+            except ValueError:
+                raise InputError(f"--set {item!r}: the value must be a number") from None
         spec = spec.model_copy(update={"solver": PluginSpec(name=spec.solver.name, **params)})
         built = build_study(spec)
         solver = built.solver
@@ -70,6 +80,16 @@ def main(argv: list[str] | None = None) -> int:
         if args.initial:
             stored = load_design(args.initial, design.names)
             x0 = design.space.check(np.where(np.isnan(stored), x0, stored))
+            # The initial forward speed is target x (1 + init.speed_factor): a stage of a speed
+            # curriculum keeps the previous stage's initial speed, so that its gait starts the same.
+            import json
+
+            old_speed = json.loads(Path(args.initial).read_text()).get("speed")
+            new_speed = float(params.get("speed", solver.speed))
+            if old_speed and abs(float(old_speed) - new_speed) > 1e-12:
+                i = design.space.index["init.speed_factor"]
+                f = float(old_speed) * (1.0 + x0[i]) / new_speed - 1.0
+                x0[i] = min(max(f, design.space.lower[i]), design.space.upper[i])
         built.search.start(built.n_obj, args.seed)
         W = built.search.ask()
         if len(W) == 0:
