@@ -238,3 +238,20 @@ def test_the_start_design_is_scored_so_the_result_is_never_worse(problem):
     start = Evaluator(problem, s, d).score(x0, W)
     res = optimize(problem, W, s, x0=x0, popsize=4, max_generations=1, seed=5, workers=1)
     assert res.score.fitness <= start.fitness + 1e-12
+
+
+def test_population_through_the_thread_and_dask_executors_gives_the_serial_result(problem):
+    serial = _run(problem)
+    threads = _run(problem, workers=2, executor="thread")
+    np.testing.assert_array_equal(serial.x, threads.x)
+    distributed = pytest.importorskip("distributed", reason="install the 'distributed' extra")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None, host="127.0.0.1") as cluster:
+        on_dask = _run(problem, workers=2, executor="dask", address=cluster.scheduler_address)
+    np.testing.assert_array_equal(serial.x, on_dask.x)
+    assert serial.score.fitness == on_dask.score.fitness
+
+
+def test_dask_executor_needs_an_address():
+    with pytest.raises(InputError, match="'address'"):
+        ReflexSolver(executor="dask")

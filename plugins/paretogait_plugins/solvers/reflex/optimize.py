@@ -5,10 +5,14 @@
 :class:`~.fitness.Evaluator` and returns the best design found.
 
 * **Parallel**: the population is split into one chunk per worker and scored
-  by a process pool (``spawn``, one BLAS thread per worker); each worker
-  builds its simulator once (:func:`paretogait.cache.worker_cache`).  With
-  ``workers=1``, or when already running inside a worker process (a study
-  running solves in parallel), candidates are scored in the calling process.
+  through one of the project's executors (:mod:`paretogait.executors`:
+  ``executor="process"``, a local pool with ``spawn`` and one BLAS thread per
+  worker, the default; ``"thread"``; ``"dask"`` with ``address``, the
+  scheduler of a Dask cluster; ``"serial"``); each worker builds its
+  simulator once (:func:`paretogait.cache.worker_cache`).  With a process
+  pool of one worker, or when already running inside a worker process (a
+  study running solves in parallel), candidates are scored in the calling
+  process.
 * **Starts where it is told**: the start design ``x0`` is scored with the
   first generation (outside CMA-ES's update), so the best design returned is
   never worse than it.
@@ -33,7 +37,7 @@ import multiprocessing
 import os
 import pickle
 import time
-from concurrent.futures import Executor, ProcessPoolExecutor
+from concurrent.futures import Executor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -79,7 +83,10 @@ def _evaluator(key: str, problem: Any, settings: FitnessSettings, controller_opt
         design = ReflexDesign(problem.model, timestep=settings.timestep, controller_options=controller_options)
         return Evaluator(problem, settings, design)
 
-    return worker_cache(("reflex-evaluator", key), build)
+    import threading
+
+    # one per thread: a thread executor's workers must not share MuJoCo data and work arrays
+    return worker_cache(("reflex-evaluator", key, threading.get_ident()), build)
 
 
 def _score_chunk(
@@ -122,6 +129,8 @@ def optimize(
     controller_options: dict | None = None,
     progress: Callable[[dict[str, float]], None] | None = None,
     elitist: bool = False,
+    executor: str = "process",
+    address: str = "",
 ) -> OptimizationResult:
     """CMA-ES on the reflex design (see the module docstring); returns the best design found."""
     import cma
@@ -161,14 +170,19 @@ def optimize(
         state = {"fingerprint": key, "es": es, "generation": 0, "evaluations": 0, "best_x": design.to_x(z0),
                  "best": None, "history": [], "stop": ""}
     es = state["es"]
-    n_workers = 1 if _in_worker() else max(1, int(workers))
-    pool: Executor | None = None
-    if n_workers > 1:
-        from paretogait.executors import _single_threaded_worker
+    from contextlib import ExitStack
 
-        pool = ProcessPoolExecutor(
-            n_workers, mp_context=multiprocessing.get_context("spawn"), initializer=_single_threaded_worker
-        )
+    from paretogait.config import ExecutorSection
+    from paretogait.executors import make_executor
+
+    n_workers = 1 if _in_worker() else max(1, int(workers))
+    section = ExecutorSection(kind=executor, workers=n_workers, address=address or None)
+    if _in_worker() or (executor == "process" and n_workers == 1):
+        section = ExecutorSection(kind="serial")
+    stack = ExitStack()
+    pool: Executor | None = None
+    if section.kind != "serial":
+        pool, n_workers = stack.enter_context(make_executor(section))
     stop = state.get("stop", "")
     try:
         while not stop:
@@ -213,8 +227,7 @@ def optimize(
             if path is not None:
                 _save(path, state)
     finally:
-        if pool is not None:
-            pool.shutdown(cancel_futures=True)
+        stack.close()
     if state["best"] is None:  # max_generations = 0 on a fresh run: score the start point
         state["best"] = _score_chunk(key, problem, settings, controller_options, state["best_x"][None, :], w)[0]
     return OptimizationResult(

@@ -22,7 +22,7 @@ import json
 import math
 import os
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -79,7 +79,8 @@ class ReflexSolver(Solver):
     * ``generations``: CMA-ES generations (0: simulate the initial design
       only); ``popsize`` (0: CMA-ES's default 4 + 3 ln n); ``sigma0``: initial
       step as a fraction of every parameter's range; ``workers`` (0: one per
-      core) for the population.
+      core) for the population, scored through ``executor`` (``"process"``,
+      ``"thread"``, ``"serial"`` or ``"dask"`` with ``address``, a scheduler).
     * ``initial``: a design file (JSON, :func:`save_design`; ``{data}``
       expands to the project's data folder) to start from, or ``""`` for
       the controller's defaults; a warm start from the nearest evaluated
@@ -124,6 +125,8 @@ class ReflexSolver(Solver):
         record_every: int = 5,
         contact_threshold: float = 20.0,
         checkpoint_dir: str = "",
+        executor: Literal["process", "thread", "serial", "dask"] = "process",
+        address: str = "",
     ) -> None:
         def bad(name: str, rule: str, value: Any) -> InputError:
             return InputError(f"The {name!r} parameter of reflex must be {rule}; got {value!r}")
@@ -149,6 +152,10 @@ class ReflexSolver(Solver):
                         ("limit_penalty", limit_penalty)):
             if not (math.isfinite(v) and v >= 0):
                 raise bad(name, ">= 0", v)
+        if executor not in ("process", "thread", "serial", "dask"):
+            raise bad("executor", "one of 'process', 'thread', 'serial', 'dask'", executor)
+        if executor == "dask" and not address:
+            raise bad("address", "the Dask scheduler address (tcp://host:8786) when executor = 'dask'", address)
         if record_every < 1:
             raise bad("record_every", ">= 1", record_every)
         if not (0 < speed_tolerance < 1):
@@ -175,6 +182,8 @@ class ReflexSolver(Solver):
         self.record_every = record_every
         self.contact_threshold = contact_threshold
         self.checkpoint_dir = checkpoint_dir
+        self.executor = executor
+        self.address = address
 
     @classmethod
     def example_params(cls) -> dict[str, Any]:
@@ -254,7 +263,8 @@ class ReflexSolver(Solver):
         workers = int(self.workers) or (os.cpu_count() or 1)
         opt = optimize(problem, w, settings, x0=x0, sigma0=sigma0, popsize=int(self.popsize) or None,
                        max_generations=int(self.generations), seed=int(seed), workers=workers,
-                       checkpoint=checkpoint, stop_when=stop,
+                       checkpoint=checkpoint, stop_when=stop, executor=str(self.executor),
+                       address=str(self.address),
                        controller_options={"contact_threshold": float(self.contact_threshold)})
         ev = Evaluator(problem, settings, design)
         res = ev.simulate(opt.x)
