@@ -18,7 +18,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "solvers"))
 
-from test_gait_physiology import solve_study  # noqa: E402
+from test_gait_physiology import NADIR, RUN_NADIR, RUN_UTOPIA, UTOPIA, solve_study  # noqa: E402
 
 from paretogait_plugins.solvers.collocation.physiology import (  # noqa: E402
     gait_figures,
@@ -29,10 +29,10 @@ from paretogait_plugins.solvers.collocation.physiology import (  # noqa: E402
 
 def main() -> int:
     ok_all = True
-    for study, checks in (("walking_collocation.toml", walking_checks),
-                          ("running_collocation.toml", running_checks)):
+    for study, checks, norm in (("walking_collocation.toml", walking_checks, (UTOPIA, NADIR)),
+                                ("running_collocation.toml", running_checks, (RUN_UTOPIA, RUN_NADIR))):
         t0 = time.perf_counter()
-        model, res = solve_study(study, f"check-{study}")
+        model, res = solve_study(study, f"check-{study}", *norm)
         wall = time.perf_counter() - t0
         print(f"{study}: {res.state} {res.status}, {res.iterations} iterations, "
               f"{wall:.1f} s (IPOPT {res.info.get('t_solver', float('nan')):.1f} s)")

@@ -6,10 +6,14 @@ reference of ``studies/walking_collocation.toml`` and
 About 40-50 s each on one core.
 
 Normalisation: to keep each test at one solve, utopia and nadir are fixed to
-those of a full run of the walking study (4 anchor solves; 2026-12-13, with
-the contact stiffness and regularisation of that day).  They are constants
-that define the test problem; the running test uses the same ones (a
-running study would compute its own anchors).
+those of a full run of the walking study with the current model and settings
+(`paretogait study run studies/walking_collocation.toml`, 4 anchor solves,
+2026-12-13, after the contact stiffness and regularisation changes; that
+run's own equal-weight solve gave stance 55.2 %, peaks 2.18 / 0.99 BW, knee
+65 deg, 1.45 cm), and of the running study likewise (`paretogait study run
+studies/running_collocation.toml`, 2026-12-13, 4 anchors in 26 min on 2
+cores; its equal-weight solve: flight 33 %, one peak of 3.13 BW).  They are
+constants that define each test problem.
 """
 
 from __future__ import annotations
@@ -33,12 +37,14 @@ pytestmark = pytest.mark.slow
 ROOT = Path(__file__).resolve().parents[2]
 OBJECTIVES = ["soft_max_activation", "arm_activation", "activation_rate", "metabolic_rate"]
 #: anchors of a run of studies/walking_collocation.toml (see the module docstring)
-UTOPIA = [7.388018158523107e-36, 4.5517491195931636e-09, 1.6617771079413058e-07,
-          648.2818180185701]
-NADIR = [1.4625180878993111, 0.42542760027489196, 1022.5751562476419, 209808.3654611995]
+UTOPIA = [5.896937284401445e-39, 4.313285476300993e-11, 0.0017740907058789346, 969.6651006837862]
+NADIR = [8.845565707155201e-10, 0.03008142240591939, 39.542817195262295, 228408.8588747538]
+#: anchors of a run of studies/running_collocation.toml (see the module docstring)
+RUN_UTOPIA = [1.7581840391677983e-13, 1.739594738645186e-08, 8.885910108124431, 5676.631263946421]
+RUN_NADIR = [0.013855070758506406, 0.3457655034004742, 505.92763016514584, 178750.39771996657]
 
 
-def solve_study(study: str, token: str):
+def solve_study(study: str, token: str, utopia: list[float], nadir: list[float]):
     """Model and result of the study's solver on its first weight vector."""
     from paretogait.reference import load_reference
     from paretogait.testing import shared_data_or_skip
@@ -52,7 +58,7 @@ def solve_study(study: str, token: str):
     for o in objs:
         o.check_model(model)
     scal = registry.create("scalarizations", cfg["scalarization"]["name"], {})
-    problem = Problem(model, objs, scal, Normalization(np.array(UTOPIA), np.array(NADIR)),
+    problem = Problem(model, objs, scal, Normalization(np.array(utopia), np.array(nadir)),
                       token=token, reference=load_reference(Path(ref_path)))
     settings = {k: v for k, v in cfg["solver"].items() if k != "name"}
     solver = registry.create("solvers", cfg["solver"]["name"], settings)
@@ -66,12 +72,12 @@ def _assert_all(checks) -> None:
 
 
 def test_predicted_walking_looks_like_walking() -> None:
-    model, res = solve_study("walking_collocation.toml", "physiology-walk")
+    model, res = solve_study("walking_collocation.toml", "physiology-walk", UTOPIA, NADIR)
     assert res.state == "COMPLETE", res.message
     _assert_all(walking_checks(gait_figures(model, res.trajectory)))
 
 
 def test_predicted_running_has_flight_and_one_grf_peak() -> None:
-    model, res = solve_study("running_collocation.toml", "physiology-run")
+    model, res = solve_study("running_collocation.toml", "physiology-run", RUN_UTOPIA, RUN_NADIR)
     assert res.state == "COMPLETE", res.message
     _assert_all(running_checks(gait_figures(model, res.trajectory)))

@@ -255,3 +255,19 @@ def test_population_through_the_thread_and_dask_executors_gives_the_serial_resul
 def test_dask_executor_needs_an_address():
     with pytest.raises(InputError, match="'address'"):
         ReflexSolver(executor="dask")
+
+
+def test_a_design_reused_at_another_speed_keeps_its_initial_velocity(problem, tmp_path):
+    d = ReflexDesign(problem.model, timestep=0.002)
+    x = d.vector({"init.speed_factor": 0.2})
+    names = d.names
+    p = tmp_path / "run.json"
+    save_design(p, names, x, speed=2.0)
+    solver = ReflexSolver(speed=3.0, initial=str(p))
+    x3 = solver.initial_design(problem.model)
+    c = problem.model.coordinate_names().index("pelvis_tx")
+    v2 = d.initial_state(x, 2.0)["qdot"][c]
+    v3 = d.initial_state(x3, 3.0)["qdot"][c]
+    assert v2 == pytest.approx(2.4) and v3 == pytest.approx(v2)
+    far = d.for_speed(x, 1.0, 3.0)  # 1.2 m/s at a 3 m/s target: the factor clips at its lower bound
+    assert far[d.space.index["init.speed_factor"]] == d.space.lower[d.space.index["init.speed_factor"]]

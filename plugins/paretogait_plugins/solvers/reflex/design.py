@@ -84,6 +84,21 @@ class ReflexDesign:
             raise ParameterBoundsError(f"unknown reflex design parameter(s) {unknown}")
         return self.space.check(self.space.vector(values))
 
+    def for_speed(self, x: np.ndarray, from_speed: float, to_speed: float) -> np.ndarray:
+        """``x`` made for target ``from_speed``, with the same initial forward velocity at ``to_speed``.
+
+        The initial velocity is ``target x (1 + init.speed_factor)``: a design
+        reused at another target speed (a stage of a speed curriculum, a study
+        starting from a stored design) keeps its start when the factor is
+        rescaled (clipped to its bounds).
+        """
+        x = np.array(x, dtype=float)
+        if from_speed > 0 and to_speed > 0 and abs(from_speed - to_speed) > 1e-12:
+            i = self.space.index["init.speed_factor"]
+            f = from_speed * (1.0 + x[i]) / to_speed - 1.0
+            x[i] = min(max(f, self.space.lower[i]), self.space.upper[i])
+        return x
+
     def controller_params(self, x: np.ndarray) -> np.ndarray:
         return np.asarray(x, dtype=float)[: self.n_controller]
 

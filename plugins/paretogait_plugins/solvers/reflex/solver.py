@@ -35,6 +35,15 @@ __all__ = ["ReflexSolver", "load_design", "save_design", "DESIGN_FORMAT"]
 DESIGN_FORMAT = "paretogait-reflex-design"
 
 
+def design_speed(path: str | os.PathLike) -> float | None:
+    """The target speed a design file was made for (its ``speed`` entry), or ``None``."""
+    try:
+        v = json.loads(Path(path).read_text()).get("speed")
+        return float(v) if v is not None else None
+    except (OSError, ValueError, TypeError, AttributeError):
+        return None
+
+
 def load_design(path: str | os.PathLike, names: list[str]) -> np.ndarray:
     """A stored design (JSON written by :func:`save_design`) as a vector in ``names`` order.
 
@@ -83,8 +92,10 @@ class ReflexSolver(Solver):
       ``"thread"``, ``"serial"`` or ``"dask"`` with ``address``, a scheduler).
     * ``initial``: a design file (JSON, :func:`save_design`; ``{data}``
       expands to the project's data folder) to start from, or ``""`` for
-      the controller's defaults; a warm start from the nearest evaluated
-      weights takes precedence, with ``sigma0 * warm_sigma_factor``.
+      the controller's defaults (a design made for another speed keeps its
+      initial velocity, :meth:`~.design.ReflexDesign.for_speed`); a warm
+      start from the nearest evaluated weights takes precedence, with
+      ``sigma0 * warm_sigma_factor``.
     * ``fall_penalty``, ``speed_penalty``, ``effort_weight``, ``effort_cap``,
       ``limit_penalty`` and ``knee_limit`` (rad, knee hyperextension):
       the fitness terms (:mod:`.fitness`); ``min_pelvis_height`` (m) and
@@ -217,8 +228,12 @@ class ReflexSolver(Solver):
         design = self.design(model)
         x = design.space.default
         if self.initial:
-            stored = load_design(expand_path(self.initial, Path.cwd()), design.names)
+            path = expand_path(self.initial, Path.cwd())
+            stored = load_design(path, design.names)
             x = np.where(np.isnan(stored), x, stored)
+            made_for = design_speed(path)
+            if made_for is not None:
+                x = design.for_speed(x, made_for, float(self.speed))
         return design.space.check(x)
 
     def check_model(self, model: Any) -> None:

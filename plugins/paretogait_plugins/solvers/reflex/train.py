@@ -36,7 +36,7 @@ def main(argv: list[str] | None = None) -> int:
     from paretogait.runner import build_study
 
     from .optimize import optimize, walking_criterion
-    from .solver import ReflexSolver, load_design, save_design
+    from .solver import ReflexSolver, design_speed, load_design, save_design
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("study", type=Path)
@@ -80,16 +80,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.initial:
             stored = load_design(args.initial, design.names)
             x0 = design.space.check(np.where(np.isnan(stored), x0, stored))
-            # The initial forward speed is target x (1 + init.speed_factor): a stage of a speed
-            # curriculum keeps the previous stage's initial speed, so that its gait starts the same.
-            import json
-
-            old_speed = json.loads(Path(args.initial).read_text()).get("speed")
-            new_speed = float(params.get("speed", solver.speed))
-            if old_speed and abs(float(old_speed) - new_speed) > 1e-12:
-                i = design.space.index["init.speed_factor"]
-                f = float(old_speed) * (1.0 + x0[i]) / new_speed - 1.0
-                x0[i] = min(max(f, design.space.lower[i]), design.space.upper[i])
+            # a stage of a speed curriculum keeps the previous stage's initial velocity
+            made_for = design_speed(args.initial)
+            if made_for is not None:
+                x0 = design.for_speed(x0, made_for, float(params.get("speed", solver.speed)))
         built.search.start(built.n_obj, args.seed)
         W = built.search.ask()
         if len(W) == 0:
