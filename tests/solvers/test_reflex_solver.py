@@ -271,3 +271,15 @@ def test_a_design_reused_at_another_speed_keeps_its_initial_velocity(problem, tm
     assert v2 == pytest.approx(2.4) and v3 == pytest.approx(v2)
     far = d.for_speed(x, 1.0, 3.0)  # 1.2 m/s at a 3 m/s target: the factor clips at its lower bound
     assert far[d.space.index["init.speed_factor"]] == d.space.lower[d.space.index["init.speed_factor"]]
+
+
+def test_robust_fitness_is_the_mean_over_perturbed_initial_speeds(problem):
+    s0 = FitnessSettings(speed=1.3, duration=0.8)
+    d = ReflexDesign(problem.model, timestep=s0.timestep)
+    x = d.space.default
+    ev0 = Evaluator(problem, s0, d)
+    runs = [ev0._score_run(ev0.simulate(x, speed_scale=k), W).fitness for k in (1.0, 0.9, 1.1)]
+    assert len(set(runs)) == 3  # the perturbed starts differ
+    robust = Evaluator(problem, replace(s0, robust_perturbation=0.1), d).score(x, W)
+    assert robust.fitness == pytest.approx(np.mean(runs), rel=1e-12)
+    assert ev0.score(x, W).fitness == pytest.approx(runs[0], rel=1e-12)

@@ -20,7 +20,11 @@ The last term is SCONE's joint-limit measure (Geijtenbeek 2019: gait, effort
 and joint-limit measures, hand-weighted) applied to knee hyperextension:
 ``knee_angle`` above ``knee_limit`` (rad; 0 = straight, positive = extension)
 costs 1 per (0.1 rad)^2 of mean squared excess; off by default
-(``limit_penalty = 0``).  A run that falls in its first 0.5 s, or travels less than 0.1 m, gets
+(``limit_penalty = 0``).  With ``robust_perturbation = p > 0`` a design is also simulated from its
+initial state with the forward velocity scaled by ``1 - p`` and ``1 + p``,
+and its fitness is the mean of the three (its other figures are those of the
+nominal run): a design that survives only from exactly its own start scores
+worse, which smooths the landscape CMA-ES climbs.  A run that falls in its first 0.5 s, or travels less than 0.1 m, gets
 ``S = effort_cap`` (its objectives per distance are meaningless).  A
 numerical failure (NaN, MuJoCo warning, exception) scores like a fall at
 the time it happened.  The defaults give falling the largest weight, then the
@@ -48,6 +52,7 @@ class FitnessSettings:
     effort_cap: float = 10.0
     limit_penalty: float = 0.0
     knee_limit: float = 0.0
+    robust_perturbation: float = 0.0
     min_pelvis_height: float = 0.6
     max_trunk_angle: float = 1.0
     record_every: int = 5
@@ -81,7 +86,8 @@ class Evaluator:
         self.design = design
         self.sim = ReflexSimulation(problem.model, timestep=settings.timestep)
 
-    def simulate(self, x: np.ndarray) -> Any:
+    def simulate(self, x: np.ndarray, *, speed_scale: float = 1.0) -> Any:
+        """Simulate design ``x`` (its initial forward velocity times ``speed_scale``)."""
         from .controller import ReflexController
 
         s = self.settings
@@ -89,10 +95,14 @@ class Evaluator:
         ctrl = ReflexController.for_model(
             self.problem.model, timestep=self.sim.timestep, params=d.controller_params(x), **d.controller_options
         )
+        state = d.initial_state(x, s.speed)
+        if speed_scale != 1.0:
+            state["qdot"] = state["qdot"].copy()
+            state["qdot"][self.problem.model.coordinate_names().index("pelvis_tx")] *= speed_scale
         return self.sim.run(
             ctrl,
             duration=s.duration,
-            initial_state=d.initial_state(x, s.speed),
+            initial_state=state,
             min_pelvis_height=s.min_pelvis_height,
             max_trunk_angle=s.max_trunk_angle,
         )
@@ -120,7 +130,16 @@ class Evaluator:
 
     def score(self, x: np.ndarray, w: np.ndarray) -> CandidateScore:
         s = self.settings
-        res = self.simulate(x)
+        nominal = self._score_run(self.simulate(x), w)
+        if s.robust_perturbation <= 0:
+            return nominal
+        others = [self._score_run(self.simulate(x, speed_scale=1.0 + sign * s.robust_perturbation), w)
+                  for sign in (-1.0, 1.0)]
+        nominal.fitness = float(np.mean([nominal.fitness] + [o.fitness for o in others]))
+        return nominal
+
+    def _score_run(self, res: Any, w: np.ndarray) -> CandidateScore:
+        s = self.settings
         t_end = res.time_reached
         q = res.q
         i_tx = res.coordinate_names.index("pelvis_tx") if res.coordinate_names else 0

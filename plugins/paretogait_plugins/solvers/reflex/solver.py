@@ -97,7 +97,8 @@ class ReflexSolver(Solver):
       start from the nearest evaluated weights takes precedence, with
       ``sigma0 * warm_sigma_factor``.
     * ``fall_penalty``, ``speed_penalty``, ``effort_weight``, ``effort_cap``,
-      ``limit_penalty`` and ``knee_limit`` (rad, knee hyperextension):
+      ``limit_penalty`` and ``knee_limit`` (rad, knee hyperextension),
+      ``robust_perturbation`` (initial-speed perturbation, 0 = off):
       the fitness terms (:mod:`.fitness`); ``min_pelvis_height`` (m) and
       ``max_trunk_angle`` (rad): what counts as a fall.
     * ``stop_at_criterion``: stop CMA-ES as soon as the best design walks the
@@ -129,6 +130,7 @@ class ReflexSolver(Solver):
         effort_cap: float = 10.0,
         limit_penalty: float = 0.0,
         knee_limit: float = 0.0,
+        robust_perturbation: float = 0.0,
         min_pelvis_height: float = 0.6,
         max_trunk_angle: float = 1.0,
         stop_at_criterion: bool = False,
@@ -167,6 +169,8 @@ class ReflexSolver(Solver):
             raise bad("executor", "one of 'process', 'thread', 'serial', 'dask'", executor)
         if executor == "dask" and not address:
             raise bad("address", "the Dask scheduler address (tcp://host:8786) when executor = 'dask'", address)
+        if not (0 <= robust_perturbation < 0.5):
+            raise bad("robust_perturbation", "in [0, 0.5)", robust_perturbation)
         if record_every < 1:
             raise bad("record_every", ">= 1", record_every)
         if not (0 < speed_tolerance < 1):
@@ -186,6 +190,7 @@ class ReflexSolver(Solver):
         self.effort_cap = effort_cap
         self.limit_penalty = limit_penalty
         self.knee_limit = knee_limit
+        self.robust_perturbation = robust_perturbation
         self.min_pelvis_height = min_pelvis_height
         self.max_trunk_angle = max_trunk_angle
         self.stop_at_criterion = stop_at_criterion
@@ -209,6 +214,7 @@ class ReflexSolver(Solver):
             fall_penalty=float(self.fall_penalty), speed_penalty=float(self.speed_penalty),
             effort_weight=float(self.effort_weight), effort_cap=float(self.effort_cap),
             limit_penalty=float(self.limit_penalty), knee_limit=float(self.knee_limit),
+            robust_perturbation=float(self.robust_perturbation),
             min_pelvis_height=float(self.min_pelvis_height), max_trunk_angle=float(self.max_trunk_angle),
             record_every=int(self.record_every), contact_threshold=float(self.contact_threshold),
         )
