@@ -3,7 +3,7 @@
 Issue 5's criteria, checked on a 10 s simulation of each design with its study's settings:
 walking 1.3 m/s without falling, the mean speed of each half of the run within 10 % of the
 target; the gait figures against broad ranges.  Running: no stored design reaches 3.5 m/s
-yet; the two fastest stages of the speed curriculum (2.85 and 3.0 m/s) are checked for what
+yet; the fastest stages of the speed curriculum (2.85, 3.0 and 3.2 m/s) are checked for what
 they reach (10 s, their speed within 10 %, a flight phase in every cycle), so that they do
 not regress.
 """
@@ -61,7 +61,9 @@ def test_stored_walking_design_walks_10_s_at_1_3_m_s():
     print(f"\nwalking design: v = {v1:.3f}/{v2:.3f} m/s, {fig}")
 
 
-@pytest.mark.parametrize("design, speed", [("running_stage_2.85.json", 2.85), ("running_stage_3.0.json", 3.0)])
+@pytest.mark.parametrize("design, speed", [
+    ("running_stage_2.85.json", 2.85), ("running_stage_3.0.json", 3.0), ("running_stage_3.2_robust.json", 3.2),
+])
 def test_stored_running_stage_runs_10_s_at_its_speed_with_flight_in_every_cycle(design, speed):
     res, fig, v = simulate_design("running_reflex.toml", design, speed=speed)
     assert v == speed
@@ -74,10 +76,10 @@ def test_stored_running_stage_runs_10_s_at_its_speed_with_flight_in_every_cycle(
     print(f"\nrunning stage {speed} m/s: v = {v1:.3f}/{v2:.3f} m/s, {fig}")
 
 
-def test_running_study_starts_from_the_3_0_stage_with_its_initial_velocity():
+def test_running_study_starts_from_the_3_2_stage_with_its_initial_velocity():
     """At the study's 3.5 m/s target the stored stage keeps its start (init.speed_factor rescaled)."""
-    a, _, _ = simulate_design("running_reflex.toml", "running_stage_3.0.json", speed=3.0)
-    b, _, v = simulate_design("running_reflex.toml", "running_stage_3.0.json")
+    a, _, _ = simulate_design("running_reflex.toml", "running_stage_3.2_robust.json", speed=3.2)
+    b, _, v = simulate_design("running_reflex.toml", "running_stage_3.2_robust.json")
     assert v == 3.5
     np.testing.assert_allclose(a.qdot[0], b.qdot[0], atol=1e-12)
     assert b.status == "completed" and b.mean_speed == pytest.approx(a.mean_speed, rel=1e-9)
