@@ -170,6 +170,11 @@ class StudySpec(_Strict):
     def resolve(self, path: str) -> Path:
         return expand_path(path, Path(self.base_dir))
 
+    def with_solver_settings(self, **settings: Any) -> StudySpec:
+        """A copy whose ``[solver]`` settings are updated with ``settings`` (the solver's name kept)."""
+        params = {**self.solver.params, **settings}
+        return self.model_copy(update={"solver": PluginSpec(name=self.solver.name, **params)})
+
 
 def expand_path(path: str, base: Path) -> Path:
     """``{shared_data}`` and ``{data}`` expand to the data folders; relative to ``base``."""

@@ -93,14 +93,10 @@ def machine_facts() -> dict[str, str]:
 
 def load(study: Path, overrides: dict[str, Any]) -> Any:
     """Read and build the study, with solver settings overridden from the command line."""
-    from paretogait.config import PluginSpec, load_study_file
+    from paretogait.config import load_study_file
     from paretogait.runner import build_study
 
-    spec = load_study_file(study)
-    if overrides:
-        params = {**spec.solver.params, **overrides}
-        spec = spec.model_copy(update={"solver": PluginSpec(name=spec.solver.name, **params)})
-    return build_study(spec)
+    return build_study(load_study_file(study).with_solver_settings(**overrides))
 
 
 def changed_weights(w: np.ndarray, delta: float) -> np.ndarray:

@@ -32,7 +32,7 @@ def main() -> int:
     for study, checks, norm in (("walking_collocation.toml", walking_checks, (UTOPIA, NADIR)),
                                 ("running_collocation.toml", running_checks, (RUN_UTOPIA, RUN_NADIR))):
         t0 = time.perf_counter()
-        model, res = solve_study(study, f"check-{study}", *norm)
+        model, res = solve_study(study, *norm)
         wall = time.perf_counter() - t0
         print(f"{study}: {res.state} {res.status}, {res.iterations} iterations, "
               f"{wall:.1f} s (IPOPT {res.info.get('t_solver', float('nan')):.1f} s)")

@@ -18,14 +18,11 @@ constants that define each test problem.
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from paretogait import registry
-from paretogait.interfaces import Normalization, Problem
 from paretogait_plugins.solvers.collocation.physiology import (
     gait_figures,
     running_checks,
@@ -44,26 +41,20 @@ RUN_UTOPIA = [1.7581840391677983e-13, 1.739594738645186e-08, 8.885910108124431, 
 RUN_NADIR = [0.013855070758506406, 0.3457655034004742, 505.92763016514584, 178750.39771996657]
 
 
-def solve_study(study: str, token: str, utopia: list[float], nadir: list[float]):
-    """Model and result of the study's solver on its first weight vector."""
-    from paretogait.reference import load_reference
+def solve_study(study: str, utopia: list[float], nadir: list[float]):
+    """Model and result of the study's solver on its first weight vector, normalised by utopia/nadir."""
+    from paretogait.config import NormalizationSection, load_study_file
+    from paretogait.runner import build_study
     from paretogait.testing import shared_data_or_skip
 
-    cfg = tomllib.loads((ROOT / "studies" / study).read_text())
-    ref_path = cfg["reference"]["path"].replace("{shared_data}", str(shared_data_or_skip()))
-    model = registry.create("models", cfg["model"]["name"],
-                            {k: v for k, v in cfg["model"].items() if k != "name"})
-    objs = [registry.create("objectives", o["name"], {}) for o in cfg["objectives"]]
-    assert [o["name"] for o in cfg["objectives"]] == OBJECTIVES
-    for o in objs:
-        o.check_model(model)
-    scal = registry.create("scalarizations", cfg["scalarization"]["name"], {})
-    problem = Problem(model, objs, scal, Normalization(np.array(utopia), np.array(nadir)),
-                      token=token, reference=load_reference(Path(ref_path)))
-    settings = {k: v for k, v in cfg["solver"].items() if k != "name"}
-    solver = registry.create("solvers", cfg["solver"]["name"], settings)
-    w = np.asarray(cfg["search"]["weights"][0], dtype=float)
-    return model, solver.solve(problem, w, normalize=True)
+    shared_data_or_skip()
+    spec = load_study_file(ROOT / "studies" / study)
+    assert [o.name for o in spec.objectives] == OBJECTIVES
+    norm = NormalizationSection(kind="fixed", utopia=list(utopia), nadir=list(nadir))
+    built = build_study(spec.model_copy(update={"normalization": norm}))
+    built.search.start(built.n_obj, spec.study.seed)
+    w = np.asarray(built.search.ask()[0], dtype=float)
+    return built.model, built.solver.solve(built.problem, w, normalize=True)
 
 
 def _assert_all(checks) -> None:
@@ -72,12 +63,12 @@ def _assert_all(checks) -> None:
 
 
 def test_predicted_walking_looks_like_walking() -> None:
-    model, res = solve_study("walking_collocation.toml", "physiology-walk", UTOPIA, NADIR)
+    model, res = solve_study("walking_collocation.toml", UTOPIA, NADIR)
     assert res.state == "COMPLETE", res.message
     _assert_all(walking_checks(gait_figures(model, res.trajectory)))
 
 
 def test_predicted_running_has_flight_and_one_grf_peak() -> None:
-    model, res = solve_study("running_collocation.toml", "physiology-run", RUN_UTOPIA, RUN_NADIR)
+    model, res = solve_study("running_collocation.toml", RUN_UTOPIA, RUN_NADIR)
     assert res.state == "COMPLETE", res.message
     _assert_all(running_checks(gait_figures(model, res.trajectory)))

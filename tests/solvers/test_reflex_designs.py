@@ -10,13 +10,11 @@ not regress.
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from paretogait import load_study_file, paths
-from paretogait.config import PluginSpec
 from paretogait.runner import build_study
 from paretogait_plugins.solvers.reflex.fitness import Evaluator
 from paretogait_plugins.solvers.reflex.record import gait_figures
@@ -25,11 +23,10 @@ ROOT = paths.project_root()
 
 
 def simulate_design(study: str, design: str, speed: float | None = None):
-    spec = load_study_file(ROOT / "studies" / study)
-    params = {**spec.solver.params, "initial": str(ROOT / "data" / "reflex" / design)}
+    overrides = {"initial": str(ROOT / "data" / "reflex" / design)}
     if speed is not None:
-        params["speed"] = speed
-    built = build_study(spec.model_copy(update={"solver": PluginSpec(name="reflex", **params)}))
+        overrides["speed"] = speed
+    built = build_study(load_study_file(ROOT / "studies" / study).with_solver_settings(**overrides))
     solver = built.solver
     model = built.problem.model
     design_ = solver.design(model)

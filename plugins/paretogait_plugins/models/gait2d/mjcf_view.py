@@ -334,9 +334,16 @@ class Simulator:
         s = 0.5 + 1.5 * a
         return (f / (self._tau_act * s) + (1.0 - f) * s / self._tau_deact) * (e - a)
 
-    def step(self, e: np.ndarray, e_torque: np.ndarray | None = None) -> None:
+    def step(self, e: np.ndarray, e_torque: np.ndarray | None = None, *,
+             forces: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        """One step; ``forces``: ``(qfrc, F)`` of :meth:`MujocoView.applied_forces` at the
+        current state and activations, when the caller has already computed them."""
         d = self.data
-        self.F = self.view.apply_forces(d, self.a)
+        if forces is None:
+            self.F = self.view.apply_forces(d, self.a)
+        else:
+            d.qfrc_applied[:] = forces[0]
+            self.F = forces[1]
         if e_torque is not None:
             d.ctrl[:] = e_torque
         self._mj_step(self.model, d)

@@ -79,22 +79,24 @@ class Evaluator:
     """
 
     def __init__(self, problem: Any, settings: FitnessSettings, design: Any) -> None:
+        from .controller import ReflexController
         from .simulate import ReflexSimulation
 
         self.problem = problem
         self.settings = settings
         self.design = design
         self.sim = ReflexSimulation(problem.model, timestep=settings.timestep)
+        # one controller, re-parametrised per design (its tables are rebuilt by set_params)
+        self.controller = ReflexController.for_model(
+            problem.model, timestep=self.sim.timestep, **design.controller_options
+        )
 
     def simulate(self, x: np.ndarray, *, speed_scale: float = 1.0) -> Any:
         """Simulate design ``x`` (its initial forward velocity times ``speed_scale``)."""
-        from .controller import ReflexController
-
         s = self.settings
         d = self.design
-        ctrl = ReflexController.for_model(
-            self.problem.model, timestep=self.sim.timestep, params=d.controller_params(x), **d.controller_options
-        )
+        ctrl = self.controller
+        ctrl.set_params(d.controller_params(x))
         state = d.initial_state(x, s.speed)
         if speed_scale != 1.0:
             state["qdot"] = state["qdot"].copy()

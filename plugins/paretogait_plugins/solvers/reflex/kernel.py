@@ -44,7 +44,7 @@ def _load_mujoco() -> None:
     import mujoco
 
     folder = os.path.dirname(mujoco.__file__)
-    libs = sorted(f for f in os.listdir(folder) if f.startswith("libmujoco.so") or f.startswith("libmujoco.") and f.endswith(".dylib"))
+    libs = sorted(f for f in os.listdir(folder) if f.startswith("libmujoco.") and (".so" in f or f.endswith(".dylib")))
     if not libs:
         raise ImportError(f"no libmujoco shared library in {folder}")
     llb.load_library_permanently(os.path.join(folder, libs[-1]))

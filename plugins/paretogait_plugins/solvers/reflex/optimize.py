@@ -37,7 +37,6 @@ import multiprocessing
 import os
 import pickle
 import time
-from concurrent.futures import Executor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -97,10 +96,10 @@ def _score_chunk(
 
 
 def _fingerprint(problem: Any, settings: FitnessSettings, names: list[str], w: np.ndarray, seed: int,
-                 popsize: int, sigma0: float) -> str:
+                 popsize: int, sigma0: float, elitist: bool) -> str:
     h = hashlib.sha256()
     h.update(repr((problem.token, sorted(asdict(settings).items()), names, np.round(w, 12).tolist(), seed,
-                   popsize, sigma0)).encode())
+                   popsize, sigma0, elitist)).encode())
     return h.hexdigest()[:16]
 
 
@@ -149,7 +148,7 @@ def optimize(
     lam = int(popsize) if popsize else 4 + int(3 * np.log(n))
     if lam < 2:
         raise InputError(f"reflex: popsize must be >= 2; got {lam}")
-    key = _fingerprint(problem, settings, names, w, seed, lam, sigma0) + ("-elitist" if elitist else "")
+    key = _fingerprint(problem, settings, names, w, seed, lam, sigma0, bool(elitist))
     path = Path(checkpoint) if checkpoint else None
     state: dict[str, Any] | None = None
     if path is not None and path.exists():
@@ -170,21 +169,15 @@ def optimize(
         state = {"fingerprint": key, "es": es, "generation": 0, "evaluations": 0, "best_x": design.to_x(z0),
                  "best": None, "history": [], "stop": ""}
     es = state["es"]
-    from contextlib import ExitStack
-
     from paretogait.config import ExecutorSection
     from paretogait.executors import make_executor
 
-    n_workers = 1 if _in_worker() else max(1, int(workers))
-    section = ExecutorSection(kind=executor, workers=n_workers, address=address or None)
+    n_workers = max(1, int(workers))
     if _in_worker() or (executor == "process" and n_workers == 1):
-        section = ExecutorSection(kind="serial")
-    stack = ExitStack()
-    pool: Executor | None = None
-    if section.kind != "serial":
-        pool, n_workers = stack.enter_context(make_executor(section))
+        executor = "serial"  # score in this process
+    section = ExecutorSection(kind=executor, workers=n_workers, address=address or None)
     stop = state.get("stop", "")
-    try:
+    with make_executor(section) as (pool, n_workers):
         while not stop:
             if state["generation"] >= max_generations:
                 stop = "max_generations"
@@ -196,13 +189,10 @@ def optimize(
                 # the start design too (CMA-ES samples around it and would never score it):
                 # a continuation never ends worse than where it began
                 X = np.vstack([X, design.to_x(z0)[None, :]])
-            if pool is None:
-                scores = _score_chunk(key, problem, settings, controller_options, X, w)
-            else:
-                chunks = np.array_split(np.arange(len(X)), n_workers)
-                futs = [pool.submit(_score_chunk, key, problem, settings, controller_options, X[c], w)
-                        for c in chunks if c.size]
-                scores = [s for f in futs for s in f.result()]
+            chunks = np.array_split(np.arange(len(X)), n_workers)
+            futs = [pool.submit(_score_chunk, key, problem, settings, controller_options, X[c], w)
+                    for c in chunks if c.size]
+            scores = [s for f in futs for s in f.result()]
             fit = [s.fitness for s in scores]
             es.tell(Z, fit[: len(Z)])
             i = int(np.argmin(fit))
@@ -226,8 +216,6 @@ def optimize(
             state["stop"] = stop
             if path is not None:
                 _save(path, state)
-    finally:
-        stack.close()
     if state["best"] is None:  # max_generations = 0 on a fresh run: score the start point
         state["best"] = _score_chunk(key, problem, settings, controller_options, state["best_x"][None, :], w)[0]
     return OptimizationResult(

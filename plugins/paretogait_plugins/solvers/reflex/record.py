@@ -155,16 +155,22 @@ def _signals(model: Any, res: SimulationResult, keep: np.ndarray, fn: Any = None
                         res.a_torque[keep].T, res.e_torque[keep].T)
     outs = outs if isinstance(outs, (list, tuple)) else [outs]
     sig = {name: np.asarray(v, dtype=float).reshape(-1, n) for name, v in zip(names, outs)}
-    for name, arr in (("grf_r", res.grf_r), ("grf_l", res.grf_l), ("F_muscle", res.F)):
+    recorded = {"grf_r": res.grf_r, "grf_l": res.grf_l, "F_muscle": res.F}
+    for name in _FROM_SIMULATION:
         if fn is None or name in sig:  # MuJoCo's contact and the applied forces, not the CasADi view's
-            sig[name] = arr[keep].T.copy()
+            sig[name] = recorded[name][keep].T.copy()
     return sig
 
 
-def gait_figures(model: Any, t: np.ndarray, grf_r: np.ndarray, grf_l: np.ndarray, threshold: float) -> dict[str, float]:
-    """Cycle figures of the last complete right-heel-strike cycle (NaN where there is none)."""
+def gait_figures(model: Any, t: np.ndarray, grf_r: np.ndarray, grf_l: np.ndarray, threshold: float,
+                 hs: np.ndarray | None = None) -> dict[str, float]:
+    """Cycle figures of the last complete right-heel-strike cycle (NaN where there is none).
+
+    ``hs``: the right heel strikes (:func:`heel_strikes`), when the caller has them.
+    """
     fy_r, fy_l = grf_r[:, 1], grf_l[:, 1]
-    hs = heel_strikes(t, fy_r, threshold)
+    if hs is None:
+        hs = heel_strikes(t, fy_r, threshold)
     out = {
         "n_heel_strikes": float(hs.size),
         "cycle_duration": float("nan"),
@@ -216,11 +222,11 @@ def trajectory_from_simulation(
     labels = {k: info_sig[k].labels for k in sig}
     units = {k: info_sig[k].unit for k in sig}
     t = res.time[keep]
-    figures = gait_figures(model, res.time, res.grf_r, res.grf_l, contact_threshold)
+    hs = heel_strikes(res.time, res.grf_r[:, 1], contact_threshold)
+    figures = gait_figures(model, res.time, res.grf_r, res.grf_l, contact_threshold, hs)
     figures["time_reached"] = float(res.time_reached)
     figures["mean_speed"] = float(res.mean_speed)
     percent = cycle = None
-    hs = heel_strikes(res.time, res.grf_r[:, 1], contact_threshold)
     if hs.size >= 2:
         percent = np.linspace(0.0, 100.0, 101)
         tq = hs[-2] + percent / 100.0 * (hs[-1] - hs[-2])

@@ -125,6 +125,7 @@ class _Buffers:
     """Preallocated per-step output arrays (one row per step)."""
 
     def __init__(self, n: int, nq: int, nm: int, na: int) -> None:
+        self.steps = 0  # rows filled
         self.Q, self.QD = np.zeros((n, nq)), np.zeros((n, nq))
         self.A, self.E, self.F = np.zeros((n, nm)), np.zeros((n, nm)), np.zeros((n, nm))
         self.AT, self.ET = np.zeros((n, na)), np.zeros((n, na))
@@ -198,17 +199,18 @@ class ReflexSimulation:
         self._geom_side = np.full(m.ngeom, -1, dtype=np.intp)
         for gid, side in self.view.sphere_side.items():
             self._geom_side[gid] = 0 if side == "r" else 1
-        # Normalised fibre lengths lMtilde(q) (rigid tendon: depends on q only), zero-copy CasADi buffer.
-        qs = ca.SX.sym("q", nq)
-        mf = model.casadi_view().functions["muscle_forces"]
-        lM = mf(qs, ca.DM.zeros(nq), ca.DM.zeros(nm))[1]
-        self._lm_fun = ca.Function("lMtilde", [qs], [lM])
-        self._q = np.zeros(nq)
-        self._lM = np.zeros(nm)
-        buf, self._lm_eval = self._lm_fun.buffer()
-        buf.set_arg(0, memoryview(self._q))
-        buf.set_res(0, memoryview(self._lM))
-        self._lm_buf = buf
+        if engine == "python":
+            # Normalised fibre lengths lMtilde(q) (rigid tendon: q only), zero-copy CasADi buffer.
+            qs = ca.SX.sym("q", nq)
+            mf = model.casadi_view().functions["muscle_forces"]
+            lM = mf(qs, ca.DM.zeros(nq), ca.DM.zeros(nm))[1]
+            self._lm_fun = ca.Function("lMtilde", [qs], [lM])
+            self._q = np.zeros(nq)
+            self._lM = np.zeros(nm)
+            buf, self._lm_eval = self._lm_fun.buffer()
+            buf.set_arg(0, memoryview(self._q))
+            buf.set_res(0, memoryview(self._lM))
+            self._lm_buf = buf
         self.sim = self.view.simulator()
         self._f6 = np.zeros(6)
         self._mj_contact_force = mujoco.mj_contactForce
@@ -283,124 +285,104 @@ class ReflexSimulation:
         max_trunk_angle: float = 1.0,
     ) -> SimulationResult:
         """Run ``controller`` from ``initial_state`` for ``duration`` s; never raises (see the module doc)."""
-        run = self._run_compiled if self.engine == "compiled" else self._run
+        dt = self.timestep
+        n = int(round(duration / dt))
+        out = _Buffers(n, self.nq, self.nm, len(self.torque_names))
+        loop = self._loop_compiled if self.engine == "compiled" else self._loop_python
+        status, message = "completed", ""
         with np.errstate(all="ignore"):  # divergence is reported as a status, not as NumPy warnings
-            return run(controller, duration, initial_state, min_pelvis_height, max_trunk_angle)
+            try:
+                q0, qd0, a0, at0 = _initial(initial_state, self.nq)
+                self.sim.reset(q0, qd0, a0, at0)
+                status, message = loop(controller, n, out, min_pelvis_height, max_trunk_angle,
+                                       self.warning_counts().copy())
+            except FloatingPointError as exc:
+                status, message, out.steps = "numerical_nan", str(exc), 0
+            except Exception as exc:  # never raise from the simulation loop
+                status, message = "error", f"{type(exc).__name__}: {exc}"
+        return out.result(self, out.steps, dt, status, message)
 
-    def _run_compiled(
-        self,
-        controller: ReflexController,
-        duration: float,
-        initial_state: Mapping[str, Any],
-        min_pelvis_height: float,
-        max_trunk_angle: float,
-    ) -> SimulationResult:
+    def _loop_compiled(
+        self, controller: ReflexController, n: int, out: _Buffers, min_pelvis_height: float,
+        max_trunk_angle: float, w0: np.ndarray,
+    ) -> tuple[str, str]:
+        """The Numba loop (:mod:`.kernel`); sets ``out.steps``, returns ``(status, message)``."""
         from .kernel import STATUS_CODES, controller_arrays, run_kernel
 
-        dt = self.timestep
-        n = int(round(duration / dt))
-        nq, nm, na = self.nq, self.nm, len(self.torque_names)
-        out = _Buffers(n, nq, nm, na)
-        status, message, steps = "completed", "", 0
         sim, d, m = self.sim, self.sim.data, self.view.model
-        try:
-            q0, qd0, a0, at0 = _initial(initial_state, nq)
-            sim.reset(q0, qd0, a0, at0)
-            a = np.array(sim.a, dtype=float)
-            w0 = self.warning_counts().copy()
-            code, steps = run_kernel(
-                m._address, d._address, n, dt, d.qpos, d.qvel, d.qfrc_applied, d.ctrl, d.act, d.sensordata,
-                d.xpos, d.subtree_com, self._idx, a, self._compiled.arrays, controller_arrays(controller),
-                np.array([min_pelvis_height, max_trunk_angle], dtype=float),
-                out.Q, out.QD, out.A, out.E, out.F, out.AT, out.ET, out.GRF, out.ST,
-            )
-            sim.a = a
-            status = STATUS_CODES[code]
-            w = self.warning_counts()
-            if (w > w0).any():  # MuJoCo resets the state after a bad qacc/qpos/qvel: drop that row
-                names = [self._warning_names[self._warnings[j]] for j in np.flatnonzero(w > w0)]
-                status, message = "numerical_warning", f"MuJoCo warning(s) {names} near step {steps - 1}"
-                steps = max(steps - 1, 0)
-            elif status == "fall_pelvis_height":
-                message = f"pelvis_ty {d.qpos[self._idx[self.coordinate_names.index('pelvis_ty')]]:.3f} m < {min_pelvis_height} m"
-            elif status == "fall_trunk_angle":
-                message = f"|trunk angle| > {max_trunk_angle} rad at step {steps - 1}"
-            elif status == "numerical_nan":
-                message = f"non-finite state after step {steps - 1}"
-        except FloatingPointError as exc:
-            status, message, steps = "numerical_nan", str(exc), 0
-        except Exception as exc:  # never raise from the simulation loop
-            status, message = "error", f"{type(exc).__name__}: {exc}"
-        return out.result(self, steps, dt, status, message)
+        a = np.array(sim.a, dtype=float)
+        code, steps = run_kernel(
+            m._address, d._address, n, self.timestep, d.qpos, d.qvel, d.qfrc_applied, d.ctrl, d.act, d.sensordata,
+            d.xpos, d.subtree_com, self._idx, a, self._compiled.arrays, controller_arrays(controller),
+            np.array([min_pelvis_height, max_trunk_angle], dtype=float),
+            out.Q, out.QD, out.A, out.E, out.F, out.AT, out.ET, out.GRF, out.ST,
+        )
+        sim.a = a
+        out.steps = steps
+        status, message = STATUS_CODES[code], ""
+        w = self.warning_counts()
+        if (w > w0).any():  # MuJoCo resets the state after a bad qacc/qpos/qvel: drop that row
+            names = [self._warning_names[self._warnings[j]] for j in np.flatnonzero(w > w0)]
+            status, message = "numerical_warning", f"MuJoCo warning(s) {names} near step {steps - 1}"
+            out.steps = max(steps - 1, 0)
+        elif status == "fall_pelvis_height":
+            ty = d.qpos[self._idx[self.coordinate_names.index("pelvis_ty")]]
+            message = f"pelvis_ty {ty:.3f} m < {min_pelvis_height} m"
+        elif status == "fall_trunk_angle":
+            message = f"|trunk angle| > {max_trunk_angle} rad at step {steps - 1}"
+        elif status == "numerical_nan":
+            message = f"non-finite state after step {steps - 1}"
+        return status, message
 
-    def _run(
-        self,
-        controller: ReflexController,
-        duration: float,
-        initial_state: Mapping[str, Any],
-        min_pelvis_height: float,
-        max_trunk_angle: float,
-    ) -> SimulationResult:
-        dt = self.timestep
-        n = int(round(duration / dt))
-        nq, nm, na = self.nq, self.nm, len(self.torque_names)
-        out = _Buffers(n, nq, nm, na)
-        status, message, k = "completed", "", 0
+    def _loop_python(
+        self, controller: ReflexController, n: int, out: _Buffers, min_pelvis_height: float,
+        max_trunk_angle: float, w0: np.ndarray,
+    ) -> tuple[str, str]:
+        """The NumPy reference loop; keeps ``out.steps`` current, returns ``(status, message)``."""
         c = self.coordinate_names
         i_ty, i_tilt, i_lum = c.index("pelvis_ty"), c.index("pelvis_tilt"), c.index("lumbar_extension")
         sim = self.sim
         d = sim.data
         grf = np.zeros((2, 2))
         dx = np.zeros(2)
-        q, qd = self._q, np.zeros(nq)
+        q, qd = self._q, np.zeros(self.nq)
         ours, qpi, dfi = self._ours, self._qpos_idx, self._dof_idx
         ol = list(ours)
         a_ty, a_tilt, a_lum = (int(qpi[ol.index(i)]) for i in (i_ty, i_tilt, i_lum))
         qpos = d.qpos
-        try:
-            q0, qd0, a0, at0 = _initial(initial_state, nq)
-            sim.reset(q0, qd0, a0, at0)
-            controller.reset()
-            w0 = self.warning_counts().copy()
-            for k in range(n):
-                q[ours] = d.qpos[qpi]
-                qd[ours] = d.qvel[dfi]
-                sim.F = self.view.applied_forces(d.qpos, d.qvel, sim.a)[1]
-                self._lm_eval()
-                self.foot_grf(grf)  # contacts of the last constraint solve (t_k-1, as the compiled engine)
-                self._kinematics(self.view.model, d)  # ankle and COM positions at t_k
-                self._com_pos(self.view.model, d)
-                np.subtract(d.xpos[self._foot, 0], d.subtree_com[self._root, 0], out=dx)
-                e, et = controller.update(sim.F, self._lM, q, qd, grf[:, 1], dx)
-                out.Q[k], out.QD[k], out.A[k], out.E[k], out.F[k] = q, qd, sim.a, e, sim.F
-                out.AT[k], out.ET[k], out.GRF[k], out.ST[k] = d.act, et, grf, controller.state
-                sim.step(e, et)
-                if not math.isfinite(d.qpos.sum() + d.qvel.sum() + sim.a.sum()):
-                    status, message = "numerical_nan", f"non-finite state after step {k}"
-                    k += 1
-                    break
-                w = self.warning_counts()
-                if (w > w0).any():
-                    names = [self._warning_names[self._warnings[j]] for j in np.flatnonzero(w > w0)]
-                    status, message = "numerical_warning", f"MuJoCo warning(s) {names} at step {k}"
-                    break
-                q_ty = qpos[a_ty]
-                trunk = qpos[a_tilt] + qpos[a_lum]
-                if q_ty < min_pelvis_height:
-                    status, message = "fall_pelvis_height", f"pelvis_ty {q_ty:.3f} m < {min_pelvis_height} m"
-                    k += 1
-                    break
-                if abs(trunk) > max_trunk_angle:
-                    status, message = "fall_trunk_angle", f"|trunk angle| {abs(trunk):.3f} rad > {max_trunk_angle} rad"
-                    k += 1
-                    break
-            else:
-                k = n
-        except FloatingPointError as exc:
-            status, message, k = "numerical_nan", str(exc), 0
-        except Exception as exc:  # never raise from the simulation loop
-            status, message = "error", f"{type(exc).__name__}: {exc}"
-        return out.result(self, k, dt, status, message)
+        controller.reset()
+        for k in range(n):
+            out.steps = k
+            q[ours] = d.qpos[qpi]
+            qd[ours] = d.qvel[dfi]
+            forces = self.view.applied_forces(d.qpos, d.qvel, sim.a)
+            F = forces[1]
+            self._lm_eval()
+            self.foot_grf(grf)  # contacts of the last constraint solve (t_k-1, as the compiled engine)
+            self._kinematics(self.view.model, d)  # ankle and COM positions at t_k
+            self._com_pos(self.view.model, d)
+            np.subtract(d.xpos[self._foot, 0], d.subtree_com[self._root, 0], out=dx)
+            e, et = controller.update(F, self._lM, q, qd, grf[:, 1], dx)
+            out.Q[k], out.QD[k], out.A[k], out.E[k], out.F[k] = q, qd, sim.a, e, F
+            out.AT[k], out.ET[k], out.GRF[k], out.ST[k] = d.act, et, grf, controller.state
+            sim.step(e, et, forces=forces)
+            if not math.isfinite(d.qpos.sum() + d.qvel.sum() + sim.a.sum()):
+                out.steps = k + 1
+                return "numerical_nan", f"non-finite state after step {k}"
+            w = self.warning_counts()
+            if (w > w0).any():
+                names = [self._warning_names[self._warnings[j]] for j in np.flatnonzero(w > w0)]
+                return "numerical_warning", f"MuJoCo warning(s) {names} at step {k}"
+            q_ty = qpos[a_ty]
+            trunk = qpos[a_tilt] + qpos[a_lum]
+            if q_ty < min_pelvis_height:
+                out.steps = k + 1
+                return "fall_pelvis_height", f"pelvis_ty {q_ty:.3f} m < {min_pelvis_height} m"
+            if abs(trunk) > max_trunk_angle:
+                out.steps = k + 1
+                return "fall_trunk_angle", f"|trunk angle| {abs(trunk):.3f} rad > {max_trunk_angle} rad"
+        out.steps = n
+        return "completed", ""
 
 
 def simulate(

@@ -31,7 +31,7 @@ import numpy as np
 
 
 def main(argv: list[str] | None = None) -> int:
-    from paretogait.config import PluginSpec, load_study_file
+    from paretogait.config import load_study_file
     from paretogait.errors import InputError
     from paretogait.runner import build_study
 
@@ -56,21 +56,19 @@ def main(argv: list[str] | None = None) -> int:
                     help="target speed instead of the study's (a stage of a speed curriculum)")
     args = ap.parse_args(argv)
     try:
-        spec = load_study_file(args.study)
         # the study's own initial design may be the file being produced: start from --initial instead
-        params = {**spec.solver.params, "initial": ""}
+        overrides: dict = {"initial": ""}
         if args.speed is not None:
-            params["speed"] = args.speed
+            overrides["speed"] = args.speed
         for item in args.set:
             key, sep, value = item.partition("=")
             if not sep:
                 raise InputError(f"--set {item!r}: expected KEY=VALUE")
             try:
-                params[key.strip()] = float(value)
+                overrides[key.strip()] = float(value)
             except ValueError:
                 raise InputError(f"--set {item!r}: the value must be a number") from None
-        spec = spec.model_copy(update={"solver": PluginSpec(name=spec.solver.name, **params)})
-        built = build_study(spec)
+        built = build_study(load_study_file(args.study).with_solver_settings(**overrides))
         solver = built.solver
         if not isinstance(solver, ReflexSolver):
             raise InputError(f"study {args.study} does not use the reflex solver")
@@ -83,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
             # a stage of a speed curriculum keeps the previous stage's initial velocity
             made_for = design_speed(args.initial)
             if made_for is not None:
-                x0 = design.for_speed(x0, made_for, float(params.get("speed", solver.speed)))
+                x0 = design.for_speed(x0, made_for, float(solver.speed))
         built.search.start(built.n_obj, args.seed)
         W = built.search.ask()
         if len(W) == 0:
