@@ -184,6 +184,35 @@ def test_constant_torso_pd_knee_and_ta_laws():
     assert e[idx("tibialis_anterior_l")] == pytest.approx(0.5)
 
 
+def test_late_swing_hip_pd_with_foot_placement_feedback():
+    """Late-swing hip target = hip_ref + c_d (x_com - x_ankle,stance) + c_v (v - v_target)."""
+    c0 = make()
+    x = zeros_params(c0, {"ILPSO.late_swing.kp", "GMAX.late_swing.kp"})
+    sp = c0.space.index
+    x[sp["ILPSO.late_swing.kp"]] = x[sp["GMAX.late_swing.kp"]] = 1.0
+    x[sp["hip_ref_late_swing"]] = 0.4
+    x[sp["fsm.d_late_swing"]] = 0.0
+
+    def late_swing_right(c, v, d_left):
+        qd = np.zeros(NQ)
+        qd[COORDS.index("pelvis_tx")] = v
+        q = np.zeros(NQ)
+        q[COORDS.index("hip_flexion_r")] = 0.1
+        for _ in range(30):  # right leg in late swing (ankle ahead of the COM), left in stance
+            e, _ = step(c, q=q, qd=qd, grf=(0.0, 500.0), d=(0.3, d_left))
+        assert c.state_names[0] == "late_swing"
+        return e[idx("iliopsoas_r")], e[idx("gluteus_maximus_r")]
+
+    plain = make(x, target_speed=3.0)
+    assert late_swing_right(plain, 3.5, -0.2) == pytest.approx((0.4 - 0.1, plain.e_min))
+    x[sp["foot_placement.c_d"]], x[sp["foot_placement.c_v"]] = 0.5, 0.4
+    fp = make(x, target_speed=3.0)
+    # COM 0.2 m ahead of the stance ankle, 0.5 m/s too fast: the target moves 0.1 + 0.2 rad forward
+    assert late_swing_right(fp, 3.5, -0.2) == pytest.approx((0.4 + 0.1 + 0.2 - 0.1, fp.e_min))
+    # 1 m/s too slow, COM over the ankle: target 0.4 - 0.4 = 0 < hip 0.1, so GMAX pulls the leg back
+    assert late_swing_right(make(x, target_speed=3.0), 2.0, 0.0) == pytest.approx((fp.e_min, 0.1))
+
+
 def test_torque_actuators_pd_to_stance_and_swing_targets():
     c = make({"arm.kp": 2.0, "arm.kd": 0.0, "arm.target_stance": -0.2, "arm.target_swing": 0.3,
               "lumbar.kp": 1.0, "lumbar.kd": 0.5, "lumbar.target": 0.1})

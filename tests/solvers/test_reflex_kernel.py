@@ -18,7 +18,7 @@ def gait2d():
 
 def test_controller_step_equals_reference_controller_on_random_sensor_streams(gait2d):
     rng = np.random.default_rng(3)
-    ref = ReflexController.for_model(gait2d, timestep=0.001)
+    ref = ReflexController.for_model(gait2d, timestep=0.001, target_speed=1.3)
     lo, hi = ref.space.lower, ref.space.upper
     x = lo + (hi - lo) * rng.random(len(lo))
     ref.set_params(x)

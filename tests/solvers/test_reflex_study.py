@@ -9,6 +9,8 @@ from typer.testing import CliRunner
 
 from paretogait.cli import app
 from paretogait.storage import StudyStore
+from paretogait_plugins.models.gait2d import Gait2D
+from paretogait_plugins.solvers.reflex.design import ReflexDesign
 
 STUDY = """
 [study]
@@ -60,6 +62,7 @@ def write(tmp_path: Path, extra: str = "") -> Path:
 
 def test_reflex_study_runs_and_stores_the_record(tmp_path: Path) -> None:
     out = tmp_path / "r.h5"
+    n_design = len(ReflexDesign(Gait2D(), timestep=0.002))
     res = CliRunner().invoke(app, ["study", "run", str(write(tmp_path)), "--out", str(out), "--quiet"])
     assert res.exit_code == 0, res.output
     with StudyStore.open(out) as st:
@@ -69,7 +72,7 @@ def test_reflex_study_runs_and_stores_the_record(tmp_path: Path) -> None:
             traj = st.read_trajectory(int(eid))
             assert traj is not None and "grf_r" in traj.signals and traj.time[-1] > 1.0
             sol = st.read_solution(int(eid))
-            assert sol["x"].size == 73
+            assert sol["x"].size == n_design == 75  # 61 controller parameters + 14 initial-state offsets
             info = st.read_info(int(eid))
             assert info["time_reached"] > 1.19 and info["generations"] == 2
         F = np.asarray(cols["F"], dtype=float)

@@ -27,7 +27,15 @@ and knee angles its law reads):
 * torso PD:        e = c0 + [s (kp (theta_ref - theta) - kd dtheta)]+, theta = pelvis_tilt +
   lumbar_extension (positive = leaning back), s = +1 for the hip extensors
   (GMAX, HAMS), -1 for the flexor (ILPSO)
-* hip PD (late swing): e = c0 + [s (kp (hip_ref - hip) - kd dhip)]+, s = +1 ILPSO, -1 GMAX
+* hip PD (late swing): e = c0 + [s (kp (hip_target - hip) - kd dhip)]+, s = +1 ILPSO, -1 GMAX,
+  with the foot-placement target ``hip_target = hip_ref + c_d (x_com - x_ankle,stance) +
+  c_v (v - v_target)`` (``v`` the forward pelvis velocity, ``v_target`` the
+  controller's ``target_speed``): the balance feedback of SIMBICON (Yin, Loken
+  & van de Panne 2007) that Song & Geyer 2015 use for swing-leg placement.
+  A body ahead of its stance foot, or faster than the target, places the
+  swing foot further forward (braking), a slower one further back.  **Not in
+  Table 1** (project choice, two parameters ``foot_placement.c_d`` /
+  ``foot_placement.c_v``); with both 0 (their defaults) the law is Table 1's.
 * VAS stance: e = c0 + G ~F_VAS + kp (flex - knee_ref), flex = -knee_angle; not
   rectified, so a knee straighter than ``knee_ref`` inhibits VAS (Geyer & Herr's
   hyperextension term)
@@ -153,6 +161,9 @@ LAW_TABLE: dict[str, list[tuple[str, str, dict[str, Any]]]] = {
     ],
 }
 
+#: Sensor columns each muscle's affine laws read (see ``ReflexController.__init__``).
+NSENS = 12
+
 #: Per-(muscle, state) parameter columns of the law array.
 COLS = (
     "c", "g_force", "g_force2", "g_stretch", "l_off",
@@ -207,6 +218,10 @@ _FIXED = {"sign": {"torso_pd": "sign_trunk", "hip_pd": "sign_hip"}}
 _GLOBAL_SPECS = [
     ParameterSpec("fsm.d_late_stance", -0.4, 0.4, 0.0, "early->late stance when x_ankle - x_com < this (m)"),
     ParameterSpec("fsm.d_late_swing", -0.4, 0.4, 0.0, "early->late swing when x_ankle - x_com > this (m)"),
+    ParameterSpec("foot_placement.c_d", 0.0, 2.0, 0.0,
+                  "late-swing hip target + c_d (x_com - x_ankle of the stance leg) (rad/m)"),
+    ParameterSpec("foot_placement.c_v", 0.0, 1.0, 0.0,
+                  "late-swing hip target + c_v (forward pelvis velocity - target speed) (rad s/m)"),
     ParameterSpec("lumbar.kp", 0.0, 20.0, 3.0, "lumbar actuator P gain (excitation / rad)"),
     ParameterSpec("lumbar.kd", 0.0, 5.0, 0.3, "lumbar actuator D gain (excitation s / rad)"),
     ParameterSpec("lumbar.target", -0.5, 0.5, 0.0, "lumbar_extension target (rad)"),
@@ -284,6 +299,7 @@ class ReflexController:
         params: np.ndarray | Mapping[str, float] | None = None,
         contact_threshold: float = 20.0,
         e_min: float = 0.01,
+        target_speed: float = 0.0,
     ) -> None:
         self.muscle_names = list(muscle_names)
         self.coordinate_names = list(coordinate_names)
@@ -291,6 +307,7 @@ class ReflexController:
         self.timestep = float(timestep)
         self.contact_threshold = float(contact_threshold)
         self.e_min = float(e_min)
+        self.target_speed = float(target_speed)  # v_target of the foot-placement feedback (m/s)
         nm = self.nm = len(self.muscle_names)
         if len(max_forces) != nm:
             raise ValueError("max_forces must have one entry per muscle")
@@ -351,7 +368,7 @@ class ReflexController:
         self.delay_steps = np.array([int(round(NEURAL_DELAYS[b] / dt)) for b in bases], dtype=np.intp)
         self.nbuf = int(self.delay_steps.max()) + 1
         ci = {c: i for i, c in enumerate(self.coordinate_names)}
-        need = ["pelvis_tilt", "lumbar_extension", "hip_flexion_r", "hip_flexion_l", "knee_angle_r", "knee_angle_l"]
+        need = ["pelvis_tx", "pelvis_tilt", "lumbar_extension", "hip_flexion_r", "hip_flexion_l", "knee_angle_r", "knee_angle_l"]
         missing = [c for c in need if c not in ci]
         if missing:
             raise ValueError(f"reflex controller: model lacks coordinates {missing}")
@@ -362,9 +379,14 @@ class ReflexController:
         Mq[1, ci["hip_flexion_r"]] = Mq[2, ci["hip_flexion_l"]] = 1.0
         Mq[3, ci["knee_angle_r"]] = Mq[4, ci["knee_angle_l"]] = -1.0
         self._Mq = Mq
+        self._i_tx = ci["pelvis_tx"]
+        # sensor row: ~F (nm), ~l (nm), q-sensors (5), their rates (5), d = x_ankle - x_com [r, l],
+        # v - v_target, constant 1
         self._o_q = 2 * nm
         self._o_qd = 2 * nm + 5
-        self.nsens = 2 * nm + 11
+        self._o_d = 2 * nm + 10
+        self._o_v = 2 * nm + 12
+        self.nsens = 2 * nm + 14
         self._buf = np.zeros((self.nbuf, self.nsens))
         self._buf[:, -1] = 1.0
         self._buf_flat = self._buf.reshape(-1)
@@ -393,6 +415,8 @@ class ReflexController:
                 self._o_qd + 1 + leg,  # 7: hip rate
                 self._o_q + 3 + leg,  # 8: knee flexion
                 self._o_qd + 3 + leg,  # 9: knee flexion rate
+                self._o_d + 1 - leg,  # 10: x_ankle - x_com of the contralateral leg
+                np.full(nm, self._o_v),  # 11: forward velocity - target speed
             ],
             axis=1,
         )
@@ -400,13 +424,14 @@ class ReflexController:
         # flat gather indices into the ring buffer for each k mod nbuf: rows (k - delay) mod nbuf
         kk = np.arange(self.nbuf)[:, None]
         rows = np.mod(kk - self.delay_steps[None, :], self.nbuf)  # (nbuf, nm)
-        self._gidx = rows[:, :, None] * self.nsens + cols[None, :, :]  # (nbuf, nm, 10)
+        self._gidx = rows[:, :, None] * self.nsens + cols[None, :, :]  # (nbuf, nm, NSENS)
         self._mrange = np.arange(nm)
         self._g = np.zeros((nm, cols.shape[1]))
-        # Block-diagonal affine map (4 nm x 10 nm): u[grp * nm + i] = W[i, state_i, grp, :] . g[i, :]
-        ii, gg, jj = np.meshgrid(np.arange(nm), np.arange(4), np.arange(10), indexing="ij")
-        self._wb_rows, self._wb_cols = gg * nm + ii, ii * 10 + jj
-        self._Wbig = np.zeros((4 * nm, 10 * nm))
+        # Block-diagonal affine map (4 nm x NSENS nm): u[grp * nm + i] = W[i, state_i, grp, :] . g[i, :]
+        ns = NSENS
+        ii, gg, jj = np.meshgrid(np.arange(nm), np.arange(4), np.arange(ns), indexing="ij")
+        self._wb_rows, self._wb_cols = gg * nm + ii, ii * ns + jj
+        self._Wbig = np.zeros((4 * nm, ns * nm))
         self._u = np.zeros(4 * nm)
         self._u_rect = self._u[: 3 * nm]  # the rectified groups (stretch, torso PD, hip PD)
         self._Ssum = np.tile(np.eye(nm), (1, 4))  # e = sum over the 4 groups
@@ -472,7 +497,7 @@ class ReflexController:
         P.reshape(-1)[self._tgt_flat] = x[self._tgt_param]
         self._P = P
         c = {n: P[:, :, i] for n, i in _C.items()}  # (nm, 4 states)
-        W = np.zeros((self.nm, 4, 4, 10))  # muscle, FSM state, group, sensor (see update)
+        W = np.zeros((self.nm, 4, 4, NSENS))  # muscle, FSM state, group, sensor (see update)
         W[:, :, 0, 0] = -c["g_stretch"] * c["l_off"]  # stretch: [G l - G l_off]+  (G >= 0)
         W[:, :, 0, 3] = c["g_stretch"]
         st, sh = c["sign_trunk"], c["sign_hip"]
@@ -482,6 +507,10 @@ class ReflexController:
         W[:, :, 2, 0] = sh * c["kp_hip"] * c["hip_ref"]  # hip PD: [s (kp (ref - hip) - kd dhip)]+
         W[:, :, 2, 6] = -sh * c["kp_hip"]
         W[:, :, 2, 7] = -sh * c["kd_hip"]
+        g = self.space.index
+        # foot placement: hip_target += c_d (x_com - x_ankle,contra) + c_v (v - v_target)
+        W[:, :, 2, 10] = -sh * c["kp_hip"] * x[g["foot_placement.c_d"]]
+        W[:, :, 2, 11] = sh * c["kp_hip"] * x[g["foot_placement.c_v"]]
         W[:, :, 3, 0] = c["c"] - c["kp_knee"] * c["knee_ref"]  # linear: c + G F + G2 F2 + knee P/PD
         W[:, :, 3, 1] = c["g_force"]
         W[:, :, 3, 2] = c["g_force2"]
@@ -489,7 +518,6 @@ class ReflexController:
         W[:, :, 3, 9] = c["kd_knee"]
         self._W = W
         self._state_key = None  # forces the per-state tables to be rebuilt
-        g = self.space.index
         self.d_late_stance = x[g["fsm.d_late_stance"]]
         self.d_late_swing = x[g["fsm.d_late_swing"]]
         for k, grp in enumerate(self._t_group):
@@ -534,6 +562,9 @@ class ReflexController:
         o_q, o_qd = self._o_q, self._o_qd
         np.dot(self._Mq, q, out=row[o_q : o_q + 5])
         np.dot(self._Mq, qdot, out=row[o_qd : o_qd + 5])
+        row[self._o_d] = d_ankle_com[0]
+        row[self._o_d + 1] = d_ankle_com[1]
+        row[self._o_v] = qdot[self._i_tx] - self.target_speed
         th = self.contact_threshold
         cr, cl = grf_y[0] > th, grf_y[1] > th
         dr, dl = d_ankle_com[0], d_ankle_com[1]

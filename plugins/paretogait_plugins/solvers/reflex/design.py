@@ -1,7 +1,7 @@
 """The full design vector of a forward-simulation prediction: controller parameters + initial state.
 
 Seed 001 optimised 85 controller parameters and 33 initial conditions
-together.  Here the controller's :class:`~.parameters.DesignSpace` (59
+together.  Here the controller's :class:`~.parameters.DesignSpace` (61
 parameters for gait2d) is followed by 14 initial-state parameters, offsets
 from :func:`~.simulate.default_initial_state`'s mid-stride posture (right leg
 forward):

@@ -97,6 +97,7 @@ class Evaluator:
         d = self.design
         ctrl = self.controller
         ctrl.set_params(d.controller_params(x))
+        ctrl.target_speed = s.speed  # the foot-placement feedback regulates towards the study's speed
         state = d.initial_state(x, s.speed)
         if speed_scale != 1.0:
             state["qdot"] = state["qdot"].copy()

@@ -62,7 +62,8 @@ ControllerArrays = namedtuple(
     [
         "W", "cols", "delay", "inv_fmax", "Mq", "leg",
         "t_coord", "t_leg", "t_kp", "t_kd", "t_target",
-        # e_min, contact threshold (N), d_late_stance, d_late_swing (m)
+        # e_min, contact threshold (N), d_late_stance, d_late_swing (m), target speed (m/s),
+        # pelvis_tx index in q
         "scalars",
         # state: ring buffer (nbuf x nsens), FSM state per leg, step counter [k]
         "buf", "fsm", "counter",
@@ -87,7 +88,8 @@ def controller_arrays(ctrl) -> ControllerArrays:  # noqa: ANN001 - ReflexControl
         np.ascontiguousarray(ctrl._t_kp).reshape(na),
         np.ascontiguousarray(ctrl._t_kd).reshape(na),
         np.ascontiguousarray(ctrl._t_target).reshape(na, 2),
-        np.array([ctrl.e_min, ctrl.contact_threshold, ctrl.d_late_stance, ctrl.d_late_swing]),
+        np.array([ctrl.e_min, ctrl.contact_threshold, ctrl.d_late_stance, ctrl.d_late_swing,
+                  ctrl.target_speed, float(ctrl._i_tx)]),
         buf,
         np.zeros(2, dtype=np.int64),
         np.zeros(1, dtype=np.int64),
@@ -136,6 +138,10 @@ def controller_step(
             vd += Mq[s, j] * qd[j]
         buf[r, o_q + s] = vq
         buf[r, o_qd + s] = vd
+    o_d = 2 * nm + 10
+    buf[r, o_d] = dx[0]
+    buf[r, o_d + 1] = dx[1]
+    buf[r, o_d + 2] = qd[int(C.scalars[5])] - C.scalars[4]
     e_min, th, d_ls, d_lsw = C.scalars[0], C.scalars[1], C.scalars[2], C.scalars[3]
     fsm = C.fsm
     for leg in range(2):
@@ -153,13 +159,14 @@ def controller_step(
                 for c in range(buf.shape[1]):
                     buf[rr, c] = buf[r, c]
     W, cols, legs, delay = C.W, C.cols, C.leg, C.delay
+    ns = W.shape[3]
     for i in range(nm):
         st = fsm[legs[i]]
         row = (k - delay[i]) % nbuf
         total = 0.0
         for grp in range(4):
             u = 0.0
-            for j in range(10):
+            for j in range(ns):
                 u += W[i, st, grp, j] * buf[row, cols[i, j]]
             if grp < 3 and u < 0.0:
                 u = 0.0
