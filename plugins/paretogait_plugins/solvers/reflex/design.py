@@ -103,11 +103,22 @@ class ReflexDesign:
         return np.asarray(x, dtype=float)[: self.n_controller]
 
     # ------------------------------------------------------------ initial state
-    def initial_state(self, x: np.ndarray, speed: float) -> dict[str, np.ndarray]:
-        """The initial state ``{"q", "qdot", "a", "a_torque"}`` encoded in ``x``."""
+    def initial_state(self, x: np.ndarray, speed: float, base: Mapping[str, Any] | None = None) -> dict[str, np.ndarray]:
+        """The initial state ``{"q", "qdot", "a", "a_torque"}`` encoded in ``x``.
+
+        ``base``: ``{"q", "qdot", "a"}`` (model order) to offset instead of the
+        default mid-stride posture (a gait reference's heel-strike state,
+        :mod:`.reference`): the angle offsets are added to its angles, the
+        velocity parameters to its velocities, and its activations are the
+        initial ones; the forward velocity is ``speed x (1 + init.speed_factor)``
+        either way.
+        """
         x = np.asarray(x, dtype=float)
         g = self.space.index
         st = default_initial_state(self.model, speed=speed)
+        if base is not None:
+            st = {"q": np.asarray(base["q"], dtype=float), "qdot": np.asarray(base["qdot"], dtype=float),
+                  "a": np.asarray(base["a"], dtype=float), "a_torque": st["a_torque"]}
         q, qd = st["q"].copy(), st["qdot"].copy()
         c = self._coords
         for name in _ANGLES:
@@ -118,9 +129,9 @@ class ReflexDesign:
                 v = min(max(v, lo), hi)
             q[i] = v
         qd[c.index("pelvis_tx")] = speed * (1.0 + x[g["init.speed_factor"]])
-        qd[c.index("pelvis_ty")] = x[g["init.pelvis_vy"]]
+        qd[c.index("pelvis_ty")] += x[g["init.pelvis_vy"]]
         for name in _VELS:
-            qd[c.index(name)] = x[g[f"init.{name}_vel"]]
+            qd[c.index(name)] += x[g[f"init.{name}_vel"]]
         kin = self.model.casadi_view().functions["kinematics"]
         q[c.index("pelvis_ty")] = 0.0
         sphere_pos = np.asarray(kin(q)[1])

@@ -16,7 +16,10 @@ slowing down), ``J`` the objectives of the study evaluated on the simulated
 trajectory (the same plugins collocation uses, integrated over the whole run
 and divided by the distance travelled), ``J~`` normalised by the study's
 normalisation and ``S`` the study's scalarisation with the weights ``w``.
-The last term is SCONE's joint-limit measure (Geijtenbeek 2019: gait, effort
+(plus ``track_weight x`` :func:`tracking_error`, the RMS deviation in rad of
+the last full cycle's joint angles from a gait reference's cycle, for a
+shaping stage started from a collocation prediction (:mod:`.reference`); off
+by default.)  The last term is SCONE's joint-limit measure (Geijtenbeek 2019: gait, effort
 and joint-limit measures, hand-weighted) applied to knee hyperextension:
 ``knee_angle`` above ``knee_limit`` (rad; 0 = straight, positive = extension)
 costs 1 per (0.1 rad)^2 of mean squared excess; off by default
@@ -57,6 +60,11 @@ class FitnessSettings:
     max_trunk_angle: float = 1.0
     record_every: int = 5
     contact_threshold: float = 20.0
+    #: a gait reference's heel-strike state the design's initial state offsets (:mod:`.reference`)
+    base_state: dict | None = None
+    #: tracking term (shaping stage): weight x RMS (rad) of the last cycle's joint angles - track_cycle
+    track_weight: float = 0.0
+    track_cycle: dict | None = None
 
 
 @dataclass
@@ -69,6 +77,25 @@ class CandidateScore:
     effort: float
     J: np.ndarray = field(default_factory=lambda: np.array([]))
     message: str = ""
+
+
+#: tracking error (rad) of a run without a full cycle
+TRACK_CAP = 1.0
+
+
+def tracking_error(traj: Any, cycle: dict | None) -> float:
+    """RMS (rad) over the tracked joint angles and the 101 points of the last full cycle.
+
+    ``traj.cycle["q"]``: the simulated cycle, 0-100 % from right heel strike
+    (:func:`.record.trajectory_from_simulation`); ``cycle``: coordinate ->
+    reference angles at the same 101 points.  ``TRACK_CAP`` without a cycle.
+    """
+    if not cycle or not getattr(traj, "cycle", None) or "q" not in traj.cycle:
+        return TRACK_CAP
+    names = traj.labels.get("q") if hasattr(traj, "labels") else None
+    qc = np.asarray(traj.cycle["q"], dtype=float)
+    err = [qc[list(names).index(c)] - np.asarray(ref, dtype=float) for c, ref in cycle.items()]
+    return min(float(np.sqrt(np.mean(np.square(err)))), TRACK_CAP)
 
 
 class Evaluator:
@@ -98,7 +125,7 @@ class Evaluator:
         ctrl = self.controller
         ctrl.set_params(d.controller_params(x))
         ctrl.target_speed = s.speed  # the foot-placement feedback regulates towards the study's speed
-        state = d.initial_state(x, s.speed)
+        state = d.initial_state(x, s.speed, s.base_state)
         if speed_scale != 1.0:
             state["qdot"] = state["qdot"].copy()
             state["qdot"][self.problem.model.coordinate_names().index("pelvis_tx")] *= speed_scale
@@ -120,7 +147,10 @@ class Evaluator:
         fn = None
         if not all_signals:
             if getattr(self, "_signals_fn", None) is None:
-                need = tuple(sorted({n for obj in self.problem.objectives for n in obj.required_signals()}))
+                need = {n for obj in self.problem.objectives for n in obj.required_signals()}
+                if self.settings.track_weight > 0:
+                    need.add("q")  # the tracking term reads the joint angles of the last cycle
+                need = tuple(sorted(need))
                 self._signals_fn = (FastSignals(self.problem.model, need) if set(need) <= FAST_SIGNALS
                                     else signals_function(self.problem.model, need))
             fn = self._signals_fn
@@ -156,9 +186,12 @@ class Evaluator:
         speed_err = 0.5 * (((v1 - s.speed) / s.speed) ** 2 + ((v2 - s.speed) / s.speed) ** 2)
         J = np.full(len(self.problem.objectives), np.nan)
         effort = s.effort_cap
+        tracking = TRACK_CAP
         if t_end >= 0.5 and res.distance > 0.1:
             try:
-                J, _, _ = self.objectives(res)
+                J, traj, _ = self.objectives(res)
+                if s.track_weight > 0:
+                    tracking = tracking_error(traj, s.track_cycle)
                 Jn = np.asarray(self.problem.normalization.apply(J), dtype=float)
                 val = float(self.problem.scalarization.value(Jn, w))
                 if np.isfinite(val):
@@ -172,6 +205,8 @@ class Evaluator:
                 limit += float(np.mean(ex * ex))
         fitness = (s.fall_penalty * (1.0 - t_end / s.duration) + s.speed_penalty * speed_err
                    + s.effort_weight * effort + s.limit_penalty * limit)
+        if s.track_weight > 0:
+            fitness += s.track_weight * tracking
         if not np.isfinite(fitness):
             fitness = s.fall_penalty + s.speed_penalty * 100.0 + s.effort_weight * s.effort_cap
         return CandidateScore(float(fitness), res.status, float(t_end), float(v1), float(v2), float(effort), J,

@@ -44,6 +44,28 @@ def design_speed(path: str | os.PathLike) -> float | None:
         return None
 
 
+def design_base_state(path: str | os.PathLike) -> dict[str, np.ndarray] | None:
+    """The base initial state a design file was made from (its ``base_state`` entry), or ``None``.
+
+    A design shaped from a gait reference (:mod:`.reference`) offsets that
+    reference's heel-strike state instead of the default mid-stride posture;
+    its file carries the state so that it is self-contained.
+    """
+    try:
+        base = json.loads(Path(path).read_text()).get("base_state")
+    except (OSError, ValueError, AttributeError):
+        return None
+    if base is None:
+        return None
+    try:
+        out = {k: np.asarray(base[k], dtype=float) for k in ("q", "qdot", "a")}
+    except (KeyError, TypeError, ValueError):
+        raise InputError(f"reflex: design file {path} has a bad 'base_state' (needs q, qdot, a)") from None
+    if not all(v.ndim == 1 and np.all(np.isfinite(v)) for v in out.values()):
+        raise InputError(f"reflex: design file {path} has a bad 'base_state' (non-finite or not vectors)")
+    return out
+
+
 def load_design(path: str | os.PathLike, names: list[str]) -> np.ndarray:
     """A stored design (JSON written by :func:`save_design`) as a vector in ``names`` order.
 
@@ -217,7 +239,13 @@ class ReflexSolver(Solver):
             robust_perturbation=float(self.robust_perturbation),
             min_pelvis_height=float(self.min_pelvis_height), max_trunk_angle=float(self.max_trunk_angle),
             record_every=int(self.record_every), contact_threshold=float(self.contact_threshold),
+            base_state=self._base_state(),
         )
+
+    def _base_state(self) -> dict[str, np.ndarray] | None:
+        from paretogait.config import expand_path
+
+        return design_base_state(expand_path(self.initial, Path.cwd())) if self.initial else None
 
     def design(self, model: Any) -> Any:
         from .design import ReflexDesign
@@ -252,6 +280,11 @@ class ReflexSolver(Solver):
             raise InputError(f"reflex: {exc}") from None
         if self.initial:
             self.initial_design(model)  # a missing or bad design file is an error when the study is built
+            base = self._base_state()
+            nq, nm = len(model.coordinate_names()), len(model.parameters().muscles)
+            if base is not None and (base["q"].size != nq or base["qdot"].size != nq or base["a"].size != nm):
+                raise InputError(f"reflex: the base_state of {self.initial} does not fit the model "
+                                 f"({nq} coordinates, {nm} muscles)")
 
     # ------------------------------------------------------------ solve
     def _solve(self, problem: Problem, w: np.ndarray, *, warm_start: SolveResult | None,

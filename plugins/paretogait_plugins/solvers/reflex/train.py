@@ -21,6 +21,7 @@ this way; each file records its command and the design it started from.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import platform
 import shlex
@@ -36,7 +37,8 @@ def main(argv: list[str] | None = None) -> int:
     from paretogait.runner import build_study
 
     from .optimize import optimize, walking_criterion
-    from .solver import ReflexSolver, design_speed, load_design, save_design
+    from .reference import load_reference
+    from .solver import ReflexSolver, design_base_state, design_speed, load_design, save_design
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("study", type=Path)
@@ -54,6 +56,11 @@ def main(argv: list[str] | None = None) -> int:
                     help="override a reflex solver setting of the study (a number), e.g. limit_penalty=1")
     ap.add_argument("--speed", type=float, default=None,
                     help="target speed instead of the study's (a stage of a speed curriculum)")
+    ap.add_argument("--reference", default=None,
+                    help="gait reference file (reference.py): start from its heel-strike state "
+                         "(default: the --initial design's base state, else the mid-stride posture)")
+    ap.add_argument("--track-weight", type=float, default=0.0,
+                    help="weight of the tracking term (RMS rad from the --reference cycle); 0: off")
     args = ap.parse_args(argv)
     try:
         # the study's own initial design may be the file being produced: start from --initial instead
@@ -87,10 +94,18 @@ def main(argv: list[str] | None = None) -> int:
         if len(W) == 0:
             raise InputError(f"study {args.study}: its search proposes no weights")
         w = np.asarray(W[0], dtype=float)
+        base = design_base_state(args.initial) if args.initial else None
+        track_cycle = None
+        if args.reference:
+            ref = load_reference(args.reference, model)
+            base, track_cycle = ref["base_state"], ref["cycle"]
+        if args.track_weight < 0 or (args.track_weight > 0 and track_cycle is None):
+            raise InputError("--track-weight must be >= 0 and needs --reference")
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    settings = solver.fitness_settings()
+    settings = dataclasses.replace(solver.fitness_settings(), base_state=base, track_weight=args.track_weight,
+                                   track_cycle=track_cycle if args.track_weight > 0 else None)
     speed = settings.speed
     sigma0 = args.sigma0 if args.sigma0 is not None else min(0.5, 2 * float(solver.sigma0))
 
@@ -120,6 +135,8 @@ def main(argv: list[str] | None = None) -> int:
         generations=res.generations, evaluations=res.evaluations, stop=res.stop, seed=args.seed,
         elitist=bool(args.elitist), popsize=res.evaluations // max(res.generations, 1),
         wall_time_s=round(res.wall_time, 1), initial=args.initial or "controller defaults",
+        reference=args.reference, track_weight=args.track_weight,
+        base_state=None if base is None else {k: np.asarray(v).tolist() for k, v in base.items()},
         command="python -m paretogait_plugins.solvers.reflex.train " + " ".join(shlex.quote(a) for a in (argv or sys.argv[1:])),
         machine=f"{platform.machine()} {os.cpu_count()} cores, Python {platform.python_version()}",
     )

@@ -1,0 +1,167 @@
+"""A gait reference for shaping a reflex design: start state and joint-angle cycle of a prediction.
+
+A reflex controller found by CMA-ES from its defaults settles in whatever
+basin its first survivors fall into (docs/forward_simulation.md: stiff-legged
+gaits locked near 2.4-3.0 m/s).  A *gait reference* made from the project's
+own collocation prediction of the same task (not from experimental data,
+which the upper level compares against) gives CMA-ES a start and a shape:
+
+* ``base_state``: the predicted state at right heel strike (``q``, ``qdot``
+  and muscle activations ``a`` in the model's order), which replaces the
+  design's default mid-stride posture (:meth:`.design.ReflexDesign.initial_state`
+  adds the ``init.*`` offsets to it);
+* ``cycle``: the predicted joint angles over one full gait cycle, 0-100 %
+  from right heel strike at 101 points (a symmetric half cycle followed by
+  its mirror), for the fitness's optional tracking term
+  (:class:`.fitness.FitnessSettings` ``track_weight``).
+
+Files: JSON, ``{"format": "paretogait-gait-reference", "version": 1,
+"coordinates": [...], "base_state": {...}, "cycle": {coordinate: [101]},
+"speed", "cycle_duration", provenance...}``, written by
+``python -m paretogait_plugins.solvers.reflex.reference STUDY --out FILE``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from paretogait.errors import InputError
+
+__all__ = ["REFERENCE_FORMAT", "TRACKED", "reference_from_trajectory", "load_reference", "save_reference"]
+
+REFERENCE_FORMAT = "paretogait-gait-reference"
+#: Joint angles the tracking term compares (rad).
+TRACKED = (
+    "pelvis_tilt", "lumbar_extension", "hip_flexion_r", "knee_angle_r", "ankle_angle_r",
+    "hip_flexion_l", "knee_angle_l", "ankle_angle_l",
+)
+
+
+def reference_from_trajectory(model: Any, traj: Any, *, half_cycle: bool = True) -> dict[str, Any]:
+    """The reference of a collocation trajectory that starts at right heel strike.
+
+    ``half_cycle``: the trajectory is a symmetric half cycle (the collocation
+    studies' default), completed by its mirror; otherwise a full cycle.
+    """
+    from paretogait_plugins.models.gait2d.mirror import mirror_permutation
+
+    coords = list(model.coordinate_names())
+    muscles = [m.name for m in model.parameters().muscles]
+    t = np.asarray(traj.time, dtype=float)
+    q = np.asarray(traj.signals["q"], dtype=float)
+    qd = np.asarray(traj.signals["qdot"], dtype=float)
+    a = np.asarray(traj.signals["a"], dtype=float)
+    if q.shape[0] != len(coords) or q.shape[1] != t.size or t.size < 3:
+        raise ValueError(f"trajectory q has shape {q.shape}, expected ({len(coords)}, {t.size})")
+    T = float(t[-1] - t[0])
+    if half_cycle:
+        perm = mirror_permutation(coords)
+        q2 = q[perm]
+        q2[coords.index("pelvis_tx")] += q[coords.index("pelvis_tx"), -1] - q[coords.index("pelvis_tx"), 0]
+        tt = np.r_[t - t[0], (t - t[0])[1:] + T]
+        qq = np.hstack([q, q2[:, 1:]])
+        duration = 2.0 * T
+    else:
+        tt, qq, duration = t - t[0], q, T
+    pct = np.linspace(0.0, 1.0, 101) * duration
+    cycle = {c: np.interp(pct, tt, qq[coords.index(c)]).tolist() for c in TRACKED}
+    distance = float(qq[coords.index("pelvis_tx"), -1] - qq[coords.index("pelvis_tx"), 0])
+    return {
+        "format": REFERENCE_FORMAT,
+        "version": 1,
+        "coordinates": coords,
+        "muscles": muscles,
+        "base_state": {"q": q[:, 0].tolist(), "qdot": qd[:, 0].tolist(), "a": a[:, 0].tolist()},
+        "cycle": cycle,
+        "cycle_duration": duration,
+        "speed": distance / duration,
+    }
+
+
+def save_reference(path: str | os.PathLike, ref: dict[str, Any], **meta: Any) -> None:
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    tmp = p.with_name(p.name + ".tmp")
+    tmp.write_text(json.dumps({**ref, **meta}, indent=1) + "\n")
+    os.replace(tmp, p)
+
+
+def load_reference(path: str | os.PathLike, model: Any) -> dict[str, Any]:
+    """A reference file checked against ``model`` (coordinates, muscles); one-line errors."""
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"reflex: gait reference file {p} does not exist")
+    try:
+        doc = json.loads(p.read_text())
+    except (OSError, ValueError) as exc:
+        raise InputError(f"reflex: gait reference file {p} is not valid JSON ({exc})") from None
+    if not isinstance(doc, dict) or doc.get("format") != REFERENCE_FORMAT:
+        raise InputError(f"reflex: {p} is not a gait reference file (format {REFERENCE_FORMAT!r})")
+    coords = list(model.coordinate_names())
+    muscles = [m.name for m in model.parameters().muscles]
+    if doc.get("coordinates") != coords or doc.get("muscles") != muscles:
+        raise InputError(f"reflex: gait reference {p} was made for another model (coordinates/muscles differ)")
+    base = doc.get("base_state") or {}
+    try:
+        state = {k: np.asarray(base[k], dtype=float) for k in ("q", "qdot", "a")}
+        cycle = {c: np.asarray(doc["cycle"][c], dtype=float) for c in TRACKED}
+    except (KeyError, TypeError, ValueError) as exc:
+        raise InputError(f"reflex: gait reference {p} lacks or has a bad entry ({exc})") from None
+    if (state["q"].shape != (len(coords),) or state["qdot"].shape != (len(coords),)
+            or state["a"].shape != (len(muscles),) or any(v.shape != (101,) for v in cycle.values())
+            or not all(np.all(np.isfinite(v)) for v in [*state.values(), *cycle.values()])):
+        raise InputError(f"reflex: gait reference {p} has entries of the wrong size or non-finite values")
+    return {**doc, "base_state": state, "cycle": cycle}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Solve a collocation study's first weight vector and write its gait reference."""
+    import platform
+    import shlex
+
+    from paretogait.config import NormalizationSection, load_study_file
+    from paretogait.runner import build_study
+
+    ap = argparse.ArgumentParser(description=main.__doc__)
+    ap.add_argument("study", type=Path, help="a collocation study (e.g. studies/running_collocation.toml)")
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--utopia", type=float, nargs="+", default=None,
+                    help="fixed normalisation (instead of the study's, e.g. when it needs anchor solves)")
+    ap.add_argument("--nadir", type=float, nargs="+", default=None)
+    args = ap.parse_args(argv)
+    try:
+        spec = load_study_file(args.study)
+        if (args.utopia is None) != (args.nadir is None):
+            raise InputError("--utopia and --nadir go together")
+        if args.utopia is not None:
+            spec = spec.model_copy(update={"normalization": NormalizationSection(
+                kind="fixed", utopia=list(args.utopia), nadir=list(args.nadir))})
+        built = build_study(spec)
+        built.search.start(built.n_obj, spec.study.seed)
+        w = np.asarray(built.search.ask()[0], dtype=float)
+        res = built.solver.solve(built.problem, w, normalize=True)
+        if res.state != "COMPLETE" or res.trajectory is None:
+            raise InputError(f"the collocation solve did not complete: {res.state} {res.message}")
+        ref = reference_from_trajectory(built.model, res.trajectory)
+    except InputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    save_reference(
+        args.out, ref, study=str(args.study), weights=w.tolist(), solver_message=str(res.message),
+        command="python -m paretogait_plugins.solvers.reflex.reference "
+                + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:])),
+        machine=f"{platform.machine()} {os.cpu_count()} cores, Python {platform.python_version()}",
+    )
+    print(f"wrote {args.out}: {ref['speed']:.3f} m/s, cycle {ref['cycle_duration']:.3f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
