@@ -2,10 +2,11 @@
 
 Issue 5's criteria, checked on a 10 s simulation of each design with its study's settings:
 walking 1.3 m/s without falling, the mean speed of each half of the run within 10 % of the
-target; the gait figures against broad ranges.  Running: no stored design reaches 3.5 m/s
-yet; the fastest stages of the speed curriculum (2.85, 3.0 and 3.2 m/s) are checked for what
-they reach (10 s, their speed within 10 %, a flight phase in every cycle), so that they do
-not regress.
+target; the gait figures against broad ranges.  Running: the stored 3.5 m/s design
+(shaped from the collocation prediction, then optimised for the study's own fitness) runs
+10 s within 10 % of 3.5 m/s with a flight phase in every cycle.  The stages of the earlier
+speed curriculum (2.85, 3.0 and 3.2 m/s; a leaning, stiff-legged gait that locks near
+3 m/s) are still checked for what they reach, so that they do not regress.
 """
 
 from __future__ import annotations
@@ -58,6 +59,27 @@ def test_stored_walking_design_walks_10_s_at_1_3_m_s():
     print(f"\nwalking design: v = {v1:.3f}/{v2:.3f} m/s, {fig}")
 
 
+def test_stored_running_design_runs_10_s_at_3_5_m_s_with_flight_phases():
+    """Issue 5's running criterion, on the study's own settings (its initial design is this file)."""
+    res, fig, v = simulate_design("running_reflex.toml", "running_3.5.json")
+    assert v == 3.5
+    assert res.status == "completed", res.message
+    assert res.time_reached == pytest.approx(10.0)
+    v1, v2 = half_speeds(res)
+    assert abs(v1 - v) <= 0.1 * v and abs(v2 - v) <= 0.1 * v, (v1, v2)
+    assert fig["n_heel_strikes"] >= 12
+    assert fig["flight_in_every_cycle"] == 1.0 and fig["flight_fraction"] > 0.15, fig
+    assert fig["stance_fraction"] < 0.45, fig  # human running at 3.5 m/s: about 0.3-0.4
+    assert 0.5 <= fig["cycle_duration"] <= 0.9, fig
+    # upright, with a knee that flexes in swing (unlike the stiff-legged curriculum stages)
+    n = res.coordinate_names
+    last = res.time > res.time[-1] - 2.0
+    trunk = res.q[last, n.index("pelvis_tilt")] + res.q[last, n.index("lumbar_extension")]
+    assert np.degrees(np.abs(trunk)).max() < 35.0
+    assert np.degrees(-res.q[last, n.index("knee_angle_r")]).max() > 30.0  # 35 deg (humans: 90+, see docs)
+    print(f"\nrunning design: v = {v1:.3f}/{v2:.3f} m/s, {fig}")
+
+
 @pytest.mark.parametrize("design, speed", [
     ("running_stage_2.85.json", 2.85), ("running_stage_3.0.json", 3.0), ("running_stage_3.2_robust.json", 3.2),
 ])
@@ -73,8 +95,8 @@ def test_stored_running_stage_runs_10_s_at_its_speed_with_flight_in_every_cycle(
     print(f"\nrunning stage {speed} m/s: v = {v1:.3f}/{v2:.3f} m/s, {fig}")
 
 
-def test_running_study_starts_from_the_3_2_stage_with_its_initial_velocity():
-    """At the study's 3.5 m/s target the stored stage keeps its start (init.speed_factor rescaled)."""
+def test_a_stage_reused_at_3_5_m_s_keeps_its_initial_velocity():
+    """At the study's 3.5 m/s target a stored 3.2 m/s stage keeps its start (init.speed_factor rescaled)."""
     a, _, _ = simulate_design("running_reflex.toml", "running_stage_3.2_robust.json", speed=3.2)
     b, _, v = simulate_design("running_reflex.toml", "running_stage_3.2_robust.json")
     assert v == 3.5
