@@ -44,8 +44,10 @@ def half_speeds(res) -> tuple[float, float]:
     return (x[h] - x[0]) / (t[h] - t[0]), (x[-1] - x[h]) / (t[-1] - t[h])
 
 
-def test_stored_walking_design_walks_10_s_at_1_3_m_s():
-    res, fig, v = simulate_design("walking_reflex.toml", "walking_1.3.json")
+@pytest.mark.parametrize("design", ["walking_1.3_shaped.json", "walking_1.3.json"])
+def test_stored_walking_design_walks_10_s_at_1_3_m_s(design):
+    """The study's design (shaped from the collocation prediction) and the earlier one (curriculum start)."""
+    res, fig, v = simulate_design("walking_reflex.toml", design)
     assert res.status == "completed", res.message
     assert res.time_reached == pytest.approx(10.0)
     v1, v2 = half_speeds(res)
@@ -56,7 +58,20 @@ def test_stored_walking_design_walks_10_s_at_1_3_m_s():
     assert fig["flight_fraction"] == 0.0
     assert 0.5 <= fig["stance_fraction"] <= 0.8, fig
     assert 0.8 <= fig["cycle_duration"] <= 1.6, fig
-    print(f"\nwalking design: v = {v1:.3f}/{v2:.3f} m/s, {fig}")
+    print(f"\nwalking design {design}: v = {v1:.3f}/{v2:.3f} m/s, {fig}")
+
+
+def test_shaped_walking_design_flexes_its_knee_more_and_lands_softer():
+    """Shaping from the collocation prediction: more knee flexion, lower GRF peak than the plain design."""
+    shaped, fs, _ = simulate_design("walking_reflex.toml", "walking_1.3_shaped.json")
+    plain, fp, _ = simulate_design("walking_reflex.toml", "walking_1.3.json")
+
+    def knee_flexion_deg(res):
+        last = res.time > res.time[-1] - 2.0
+        return float(np.degrees(-res.q[last, res.coordinate_names.index("knee_angle_r")]).max())
+
+    assert knee_flexion_deg(shaped) > 20.0 > knee_flexion_deg(plain)  # 25 against 13 deg (Falisse 2019: 66)
+    assert fs["peak_vertical_grf_bw"] < fp["peak_vertical_grf_bw"] - 0.5  # 3.3 against 4.4 BW
 
 
 def test_stored_running_design_runs_10_s_at_3_5_m_s_with_flight_phases():
