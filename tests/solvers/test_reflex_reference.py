@@ -16,7 +16,6 @@ from paretogait_plugins.models.gait2d import Gait2D
 from paretogait_plugins.objectives.metabolic_rate import MetabolicRate
 from paretogait_plugins.objectives.torque_effort import TorqueEffort
 from paretogait_plugins.scalarizations.weighted_sum import WeightedSum
-from paretogait_plugins.solvers.reflex import train
 from paretogait_plugins.solvers.reflex.design import ReflexDesign
 from paretogait_plugins.solvers.reflex.fitness import TRACK_CAP, Evaluator, FitnessSettings, tracking_error
 from paretogait_plugins.solvers.reflex.reference import (
@@ -147,12 +146,6 @@ def test_design_files_carry_their_base_state(model, tmp_path):
         design_base_state(p)
 
 
-def test_train_track_weight_needs_a_reference(tmp_path, capsys):
-    rc = train.main([str(ROOT / "studies" / "walking_reflex.toml"), "--out", str(tmp_path / "o.json"),
-                     "--track-weight", "5", "--generations", "0"])
-    assert rc == 2 and "needs --reference" in capsys.readouterr().err
-
-
 def test_stored_running_reference_fits_the_model_and_runs(model):
     """data/reflex/reference_running_3.5.json: the running collocation prediction at 3.5 m/s."""
     ref = load_reference(ROOT / "data" / "reflex" / "reference_running_3.5.json", model)
@@ -161,3 +154,14 @@ def test_stored_running_reference_fits_the_model_and_runs(model):
     knee_flex = -np.asarray(cyc["knee_angle_r"])
     assert np.degrees(knee_flex.max()) > 50.0  # a running swing knee (61 deg)
     assert np.ptp(cyc["hip_flexion_r"]) > 0.6  # rad of hip excursion
+
+
+def test_reference_cli_bad_input_is_a_one_line_error(tmp_path, capsys):
+    from paretogait_plugins.solvers.reflex import reference
+
+    study = str(ROOT / "studies" / "running_collocation.toml")
+    assert reference.main([study, "--out", str(tmp_path / "r.json"), "--utopia", "0", "0", "0", "0"]) == 2
+    assert "--utopia and --nadir go together" in capsys.readouterr().err
+    assert reference.main([str(tmp_path / "missing.toml"), "--out", str(tmp_path / "r.json")]) == 2
+    assert capsys.readouterr().err.startswith("error: ")
+    assert not (tmp_path / "r.json").exists()

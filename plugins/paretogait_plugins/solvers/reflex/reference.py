@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from paretogait.errors import InputError
+from paretogait.errors import InputError, ParetogaitError
 
 __all__ = ["REFERENCE_FORMAT", "TRACKED", "reference_from_trajectory", "load_reference", "save_reference"]
 
@@ -150,7 +150,7 @@ def main(argv: list[str] | None = None) -> int:
         if res.state != "COMPLETE" or res.trajectory is None:
             raise InputError(f"the collocation solve did not complete: {res.state} {res.message}")
         ref = reference_from_trajectory(built.model, res.trajectory)
-    except InputError as exc:
+    except ParetogaitError as exc:  # a bad study file, plugin or input: one line, exit 2
         print(f"error: {exc}", file=sys.stderr)
         return 2
     save_reference(

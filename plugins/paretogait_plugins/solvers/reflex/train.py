@@ -33,7 +33,7 @@ import numpy as np
 
 def main(argv: list[str] | None = None) -> int:
     from paretogait.config import load_study_file
-    from paretogait.errors import InputError
+    from paretogait.errors import InputError, ParetogaitError
     from paretogait.runner import build_study
 
     from .optimize import optimize, walking_criterion
@@ -101,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
             base, track_cycle = ref["base_state"], ref["cycle"]
         if args.track_weight < 0 or (args.track_weight > 0 and track_cycle is None):
             raise InputError("--track-weight must be >= 0 and needs --reference")
-    except InputError as exc:
+    except ParetogaitError as exc:  # a bad study file, plugin or input: one line, exit 2
         print(f"error: {exc}", file=sys.stderr)
         return 2
     settings = dataclasses.replace(solver.fitness_settings(), base_state=base, track_weight=args.track_weight,
@@ -119,10 +119,15 @@ def main(argv: list[str] | None = None) -> int:
 
     stop = (lambda s: walking_criterion(s, speed, float(solver.speed_tolerance))) if args.until_criterion else None
     popsize = args.popsize if args.popsize else (int(solver.popsize) or None)
-    res = optimize(built.problem, w, settings, x0=x0, sigma0=sigma0, popsize=popsize, elitist=args.elitist,
-                   max_generations=args.generations, seed=args.seed, workers=args.workers,
-                   checkpoint=args.checkpoint, stop_when=stop,
-                   controller_options={"contact_threshold": float(solver.contact_threshold)}, progress=progress)
+    try:
+        res = optimize(built.problem, w, settings, x0=x0, sigma0=sigma0, popsize=popsize, elitist=args.elitist,
+                       max_generations=args.generations, seed=args.seed, workers=args.workers,
+                       checkpoint=args.checkpoint, stop_when=stop,
+                       controller_options={"contact_threshold": float(solver.contact_threshold)},
+                       progress=progress)
+    except ParetogaitError as exc:  # e.g. a checkpoint of another optimisation, a bad sigma0
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     s = res.score
     print(f"stop: {res.stop} after {res.generations} generations, {res.evaluations} simulations, "
           f"{res.wall_time:.1f} s; best: {s.status} t={s.time_reached:.2f} s "
