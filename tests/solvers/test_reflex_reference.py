@@ -146,13 +146,16 @@ def test_design_files_carry_their_base_state(model, tmp_path):
         design_base_state(p)
 
 
-def test_stored_running_reference_fits_the_model_and_runs(model):
-    """data/reflex/reference_running_3.5.json: the running collocation prediction at 3.5 m/s."""
-    ref = load_reference(ROOT / "data" / "reflex" / "reference_running_3.5.json", model)
-    assert ref["speed"] == pytest.approx(3.5, rel=0.02)
+@pytest.mark.parametrize("name, speed, cycle", [("reference_running_3.5.json", 3.5, (0.4, 0.8)),
+                                                ("reference_walking_1.33.json", 1.33, (0.9, 1.3))])
+def test_stored_references_fit_the_model_and_describe_their_gait(model, name, speed, cycle):
+    """data/reflex/reference_*.json: the collocation predictions the stored designs were shaped from."""
+    ref = load_reference(ROOT / "data" / "reflex" / name, model)
+    assert ref["speed"] == pytest.approx(speed, rel=0.02)
+    assert cycle[0] <= ref["cycle_duration"] <= cycle[1]
     cyc = ref["cycle"]
     knee_flex = -np.asarray(cyc["knee_angle_r"])
-    assert np.degrees(knee_flex.max()) > 50.0  # a running swing knee (61 deg)
+    assert np.degrees(knee_flex.max()) > 50.0  # a swing knee (61 / 65 deg)
     assert np.ptp(cyc["hip_flexion_r"]) > 0.6  # rad of hip excursion
 
 
