@@ -115,10 +115,12 @@ class ReflexDesign:
         """
         x = np.asarray(x, dtype=float)
         g = self.space.index
-        st = default_initial_state(self.model, speed=speed)
-        if base is not None:
+        if base is None:
+            st = default_initial_state(self.model, speed=speed)
+        else:  # the default posture (and its kinematics evaluation) is not needed
             st = {"q": np.asarray(base["q"], dtype=float), "qdot": np.asarray(base["qdot"], dtype=float),
-                  "a": np.asarray(base["a"], dtype=float), "a_torque": st["a_torque"]}
+                  "a": np.asarray(base["a"], dtype=float),
+                  "a_torque": np.zeros(len(self.model.parameters().torque_actuators))}
         q, qd = st["q"].copy(), st["qdot"].copy()
         c = self._coords
         for name in _ANGLES:

@@ -92,9 +92,9 @@ def tracking_error(traj: Any, cycle: dict | None) -> float:
     """
     if not cycle or not getattr(traj, "cycle", None) or "q" not in traj.cycle:
         return TRACK_CAP
-    names = traj.labels.get("q") if hasattr(traj, "labels") else None
+    names = list(traj.labels["q"])
     qc = np.asarray(traj.cycle["q"], dtype=float)
-    err = [qc[list(names).index(c)] - np.asarray(ref, dtype=float) for c, ref in cycle.items()]
+    err = [qc[names.index(c)] - np.asarray(ref, dtype=float) for c, ref in cycle.items()]
     return min(float(np.sqrt(np.mean(np.square(err)))), TRACK_CAP)
 
 

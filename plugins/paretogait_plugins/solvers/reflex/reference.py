@@ -34,7 +34,8 @@ import numpy as np
 
 from paretogait.errors import InputError, ParetogaitError
 
-__all__ = ["REFERENCE_FORMAT", "TRACKED", "reference_from_trajectory", "load_reference", "save_reference"]
+__all__ = ["REFERENCE_FORMAT", "TRACKED", "reference_from_trajectory", "load_reference", "save_reference",
+           "parse_base_state"]
 
 REFERENCE_FORMAT = "paretogait-gait-reference"
 #: Joint angles the tracking term compares (rad).
@@ -86,11 +87,29 @@ def reference_from_trajectory(model: Any, traj: Any, *, half_cycle: bool = True)
 
 
 def save_reference(path: str | os.PathLike, ref: dict[str, Any], **meta: Any) -> None:
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    tmp = p.with_name(p.name + ".tmp")
-    tmp.write_text(json.dumps({**ref, **meta}, indent=1) + "\n")
-    os.replace(tmp, p)
+    """Write a reference (and provenance ``meta``) as JSON, atomically."""
+    from .solver import write_json
+
+    write_json(path, {**ref, **meta})
+
+
+def parse_base_state(raw: Any, source: str, model: Any = None) -> dict[str, np.ndarray]:
+    """``{"q", "qdot", "a"}`` as float vectors, finite (and of the model's sizes when ``model`` is given).
+
+    ``source`` names the file in the one-line :class:`InputError`.
+    """
+    try:
+        state = {k: np.asarray(raw[k], dtype=float) for k in ("q", "qdot", "a")}
+    except (KeyError, TypeError, ValueError):
+        raise InputError(f"reflex: {source} has a bad 'base_state' (needs q, qdot, a)") from None
+    if not all(v.ndim == 1 and np.all(np.isfinite(v)) for v in state.values()):
+        raise InputError(f"reflex: {source} has a bad 'base_state' (non-finite or not vectors)")
+    if model is not None:
+        nq, nm = len(model.coordinate_names()), len(model.parameters().muscles)
+        if state["q"].size != nq or state["qdot"].size != nq or state["a"].size != nm:
+            raise InputError(f"reflex: the 'base_state' of {source} does not fit the model "
+                             f"({nq} coordinates, {nm} muscles)")
+    return state
 
 
 def load_reference(path: str | os.PathLike, model: Any) -> dict[str, Any]:
@@ -108,16 +127,13 @@ def load_reference(path: str | os.PathLike, model: Any) -> dict[str, Any]:
     muscles = [m.name for m in model.parameters().muscles]
     if doc.get("coordinates") != coords or doc.get("muscles") != muscles:
         raise InputError(f"reflex: gait reference {p} was made for another model (coordinates/muscles differ)")
-    base = doc.get("base_state") or {}
+    state = parse_base_state(doc.get("base_state") or {}, f"gait reference {p}", model)
     try:
-        state = {k: np.asarray(base[k], dtype=float) for k in ("q", "qdot", "a")}
         cycle = {c: np.asarray(doc["cycle"][c], dtype=float) for c in TRACKED}
     except (KeyError, TypeError, ValueError) as exc:
         raise InputError(f"reflex: gait reference {p} lacks or has a bad entry ({exc})") from None
-    if (state["q"].shape != (len(coords),) or state["qdot"].shape != (len(coords),)
-            or state["a"].shape != (len(muscles),) or any(v.shape != (101,) for v in cycle.values())
-            or not all(np.all(np.isfinite(v)) for v in [*state.values(), *cycle.values()])):
-        raise InputError(f"reflex: gait reference {p} has entries of the wrong size or non-finite values")
+    if any(v.shape != (101,) or not np.all(np.isfinite(v)) for v in cycle.values()):
+        raise InputError(f"reflex: gait reference {p} has a cycle of the wrong size or non-finite values")
     return {**doc, "base_state": state, "cycle": cycle}
 
 

@@ -44,26 +44,21 @@ def design_speed(path: str | os.PathLike) -> float | None:
         return None
 
 
-def design_base_state(path: str | os.PathLike) -> dict[str, np.ndarray] | None:
+def design_base_state(path: str | os.PathLike, model: Any = None) -> dict[str, np.ndarray] | None:
     """The base initial state a design file was made from (its ``base_state`` entry), or ``None``.
 
     A design shaped from a gait reference (:mod:`.reference`) offsets that
     reference's heel-strike state instead of the default mid-stride posture;
-    its file carries the state so that it is self-contained.
+    its file carries the state so that it is self-contained.  Checked as
+    :func:`.reference.parse_base_state` does (sizes too when ``model`` is given).
     """
+    from .reference import parse_base_state
+
     try:
         base = json.loads(Path(path).read_text()).get("base_state")
     except (OSError, ValueError, AttributeError):
         return None
-    if base is None:
-        return None
-    try:
-        out = {k: np.asarray(base[k], dtype=float) for k in ("q", "qdot", "a")}
-    except (KeyError, TypeError, ValueError):
-        raise InputError(f"reflex: design file {path} has a bad 'base_state' (needs q, qdot, a)") from None
-    if not all(v.ndim == 1 and np.all(np.isfinite(v)) for v in out.values()):
-        raise InputError(f"reflex: design file {path} has a bad 'base_state' (non-finite or not vectors)")
-    return out
+    return None if base is None else parse_base_state(base, f"design file {path}", model)
 
 
 def load_design(path: str | os.PathLike, names: list[str]) -> np.ndarray:
@@ -90,12 +85,16 @@ def load_design(path: str | os.PathLike, names: list[str]) -> np.ndarray:
 
 def save_design(path: str | os.PathLike, names: list[str], x: np.ndarray, **meta: Any) -> None:
     """Write a design as JSON (name -> value, plus metadata), atomically."""
+    write_json(path, {"format": DESIGN_FORMAT, "version": 1, **meta,
+                   "values": {n: float(v) for n, v in zip(names, np.asarray(x, dtype=float))}})
+
+
+def write_json(path: str | os.PathLike, doc: dict[str, Any]) -> None:
+    """Write ``doc`` as indented JSON, atomically (a temporary file, then a rename)."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
-    doc = {"format": DESIGN_FORMAT, "version": 1, **meta,
-           "values": {n: float(v) for n, v in zip(names, np.asarray(x, dtype=float))}}
     tmp = p.with_name(p.name + ".tmp")
-    tmp.write_text(json.dumps(doc, indent=1, sort_keys=False) + "\n")
+    tmp.write_text(json.dumps(doc, indent=1) + "\n")
     os.replace(tmp, p)
 
 
@@ -271,6 +270,8 @@ class ReflexSolver(Solver):
         return design.space.check(x)
 
     def check_model(self, model: Any) -> None:
+        from paretogait.config import expand_path
+
         from .parameters import UncoveredMuscleError
 
         super().check_model(model)
@@ -280,11 +281,7 @@ class ReflexSolver(Solver):
             raise InputError(f"reflex: {exc}") from None
         if self.initial:
             self.initial_design(model)  # a missing or bad design file is an error when the study is built
-            base = self._base_state()
-            nq, nm = len(model.coordinate_names()), len(model.parameters().muscles)
-            if base is not None and (base["q"].size != nq or base["qdot"].size != nq or base["a"].size != nm):
-                raise InputError(f"reflex: the base_state of {self.initial} does not fit the model "
-                                 f"({nq} coordinates, {nm} muscles)")
+            design_base_state(expand_path(self.initial, Path.cwd()), model)  # its base state fits the model
 
     # ------------------------------------------------------------ solve
     def _solve(self, problem: Problem, w: np.ndarray, *, warm_start: SolveResult | None,

@@ -94,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
         if len(W) == 0:
             raise InputError(f"study {args.study}: its search proposes no weights")
         w = np.asarray(W[0], dtype=float)
-        base = design_base_state(args.initial) if args.initial else None
+        base = design_base_state(args.initial, model) if args.initial else None
         track_cycle = None
         if args.reference:
             ref = load_reference(args.reference, model)
