@@ -32,8 +32,11 @@ Example
 
 from __future__ import annotations
 
+import difflib
 import inspect
+import math
 import os
+import re
 import tomllib
 import typing
 from pathlib import Path
@@ -52,18 +55,30 @@ from pydantic import (
 from paretogait.errors import ConfigError
 
 __all__ = [
-    "PluginSpec",
+    "MAX_CONNECT_TIMEOUT",
+    "MAX_WORKERS",
     "MetricSpec",
+    "PluginSpec",
     "StudySpec",
-    "parse_study",
-    "load_study_file",
-    "validate_plugin_params",
     "expand_path",
+    "load_study_file",
+    "parse_study",
+    "validate_plugin_params",
 ]
+
+#: Most workers an ``[executor]`` may ask for (a pool this large is a typo).
+MAX_WORKERS = 1024
+#: Longest wait for a Dask scheduler, in seconds.
+MAX_CONNECT_TIMEOUT = 3600.0
+#: Largest study file accepted (bytes): a study file is a short text.
+MAX_STUDY_FILE_BYTES = 1_000_000
+#: A Dask scheduler address: ``[protocol://]host[:port]``.
+_ADDRESS = re.compile(r"^((tcp|tls|ucx|ws|wss|inproc)://)?[A-Za-z0-9_.\-\[\]:]+(:\d{1,5})?/?$")
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
+    # NaN and inf are refused in every float of a section (TOML can write both)
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True, allow_inf_nan=False)
 
 
 class PluginSpec(BaseModel):
@@ -120,21 +135,41 @@ class NormalizationSection(_Strict):
             raise ValueError("kind = 'fixed' needs both 'utopia' and 'nadir'")
         if self.kind != "fixed" and (self.utopia is not None or self.nadir is not None):
             raise ValueError("'utopia' and 'nadir' are only allowed with kind = 'fixed'")
+        if self.kind == "fixed":
+            assert self.utopia is not None and self.nadir is not None
+            if len(self.utopia) != len(self.nadir):
+                raise ValueError(
+                    f"'utopia' has {len(self.utopia)} entries and 'nadir' {len(self.nadir)}"
+                )
+            low = [i for i, (u, n) in enumerate(zip(self.utopia, self.nadir)) if not n > u]
+            if low:
+                raise ValueError(
+                    f"'nadir' must be greater than 'utopia' in every entry (it divides by "
+                    f"nadir - utopia); not so in entr{'y' if len(low) == 1 else 'ies'} "
+                    f"{', '.join(map(str, low))}"
+                )
         return self
 
 
 class ExecutorSection(_Strict):
     kind: Literal["process", "thread", "serial", "dask"] = "process"
-    workers: int | None = Field(default=None, ge=1)
+    workers: int | None = Field(default=None, ge=1, le=MAX_WORKERS)
     #: Dask scheduler address (``tcp://host:8786``); required for kind = "dask".
     address: str | None = None
     #: Seconds to wait for the Dask scheduler before giving up.
-    connect_timeout: float = Field(default=10.0, gt=0)
+    connect_timeout: float = Field(default=10.0, gt=0, le=MAX_CONNECT_TIMEOUT)
 
     @model_validator(mode="after")
     def _dask(self) -> ExecutorSection:
         if self.kind == "dask" and not self.address:
             raise ValueError("kind = 'dask' needs 'address' (the scheduler, e.g. tcp://host:8786)")
+        if self.address is not None and self.kind != "dask":
+            raise ValueError("'address' is only used with kind = 'dask'")
+        if self.address is not None and not _ADDRESS.match(self.address):
+            raise ValueError(
+                f"'address' must be a Dask scheduler address such as tcp://host:8786; "
+                f"got {self.address!r}"
+            )
         return self
 
 
@@ -197,19 +232,59 @@ def _loc(loc: tuple[Any, ...]) -> str:
     return out or "(top level)"
 
 
+def _phrase(err: dict[str, Any]) -> str:
+    """Pydantic's message for one error, in the project's words (limits named)."""
+    kind = err["type"]
+    ctx = err.get("ctx") or {}
+    words = {
+        "greater_than": "must be > {gt}",
+        "greater_than_equal": "must be >= {ge}",
+        "less_than": "must be < {lt} (the limit)",
+        "less_than_equal": "must be <= {le} (the limit)",
+        "finite_number": "must be a finite number (not NaN or inf)",
+        "too_short": "must have at least {min_length} entries",
+        "too_long": "must have at most {max_length} entries (the limit)",
+    }
+    if kind in words:
+        try:
+            return words[kind].format(**{k: _num(v) for k, v in ctx.items()})
+        except (KeyError, IndexError):
+            pass
+    return str(err["msg"])
+
+
+def _num(v: Any) -> Any:
+    return int(v) if isinstance(v, float) and v.is_integer() and abs(v) < 1e15 else v
+
+
+def _got(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
 def _describe(err: dict[str, Any], model: type[BaseModel] | None = None) -> str:
     loc = _loc(tuple(p for p in err["loc"] if not str(p).startswith("function-")))
     kind = err["type"]
     if kind == "extra_forbidden":
         allowed = _allowed_keys(model, err["loc"]) if model else []
-        hint = f"; allowed keys: {', '.join(allowed)}" if allowed else ""
-        return f"{loc}: unknown key{hint}"
+        close = difflib.get_close_matches(str(err["loc"][-1]), allowed, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        listing = f"; allowed keys: {', '.join(allowed)}" if allowed else ""
+        return f"{loc}: unknown key{hint}{listing}"
     if kind == "missing":
         return f"{loc}: required key is missing"
-    msg = err["msg"]
+    msg = _phrase(err)
     if "input" in err and kind not in ("model_type", "dict_type"):
-        return f"{loc}: {msg}; got {err['input']!r}"
+        return f"{loc}: {msg}; got {_got(err['input'])}"
     return f"{loc}: {msg}"
+
+
+def _first_error(errors: list[dict[str, Any]]) -> dict[str, Any]:
+    """The error to report: an unknown key first (a misspelt key also makes one missing)."""
+    for err in errors:
+        if err["type"] == "extra_forbidden":
+            return err
+    return errors[0]
 
 
 def _allowed_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str]:
@@ -235,7 +310,7 @@ def _allowed_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str]:
 
 def _raise_validation(exc: ValidationError, source: str, model: type[BaseModel] | None) -> None:
     errors = exc.errors()
-    first = _describe(errors[0], model)
+    first = _describe(_first_error(errors), model)
     more = f" (and {len(errors) - 1} more error(s))" if len(errors) > 1 else ""
     raise ConfigError(f"{source}: {first}{more}") from None
 
@@ -265,22 +340,35 @@ def load_study_file(path: str | Path) -> StudySpec:
     """Read and validate a study file from disk."""
     p = Path(path)
     if not p.is_file():
-        raise ConfigError(f"study file not found: {p}")
+        what = " (it is a folder)" if p.is_dir() else ""
+        raise ConfigError(f"study file not found: {p}{what}")
     try:
+        size = p.stat().st_size
+        if size > MAX_STUDY_FILE_BYTES:
+            raise ConfigError(
+                f"{p}: {size} bytes is too large for a study file (at most "
+                f"{MAX_STUDY_FILE_BYTES})"
+            )
         text = p.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise ConfigError(f"{p} is not valid TOML: it is not UTF-8 text") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(
+            f"{p} is not valid TOML: it is not UTF-8 text (byte {exc.start})"
+        ) from None
+    except OSError as exc:
+        raise ConfigError(f"{p}: cannot read the study file: {exc.strerror or exc}") from None
     return parse_study(text, source=str(p), base_dir=p.resolve().parent)
 
 
-def validate_plugin_params(cls: type, params: dict[str, Any], *, where: str) -> dict[str, Any]:
-    """Check ``params`` against ``cls.__init__``'s signature and annotations.
+def plugin_fields(cls: type) -> dict[str, tuple[Any, Any]]:
+    """``{setting: (annotation, default)}`` of a plugin constructor.
 
-    Returns the validated settings (with defaults left to the constructor).
+    Annotations keep their ``Annotated[...]`` metadata, so that a constraint
+    written once in the signature (``Annotated[float, Field(gt=0)]``) is what
+    the study file is checked against.
     """
     sig = inspect.signature(cls.__init__)
     try:
-        hints = typing.get_type_hints(cls.__init__)
+        hints = typing.get_type_hints(cls.__init__, include_extras=True)
     except Exception:  # unresolvable annotations: fall back to Any
         hints = {}
     fields: dict[str, Any] = {}
@@ -290,26 +378,49 @@ def validate_plugin_params(cls: type, params: dict[str, Any], *, where: str) -> 
         ann = hints.get(p.name, Any)
         default = ... if p.default is inspect.Parameter.empty else p.default
         fields[p.name] = (ann, default)
+    return fields
+
+
+def validate_plugin_params(cls: type, params: dict[str, Any], *, where: str) -> dict[str, Any]:
+    """Check ``params`` against ``cls.__init__``'s signature and annotations.
+
+    Types and the constraints declared in the signature (``Annotated[...,
+    Field(...)]``) are checked; NaN and inf are refused in every float
+    setting unless the setting says ``Field(allow_inf_nan=True)``.  Returns
+    the validated settings (with defaults left to the constructor).
+    """
+    fields = plugin_fields(cls)
     name = getattr(cls, "plugin_name", "") or cls.__name__
     model = create_model(
         f"Params_{cls.__name__}",
-        __config__=ConfigDict(extra="forbid", strict=True, arbitrary_types_allowed=True),
+        __config__=ConfigDict(extra="forbid", strict=True, arbitrary_types_allowed=True,
+                              allow_inf_nan=False),
         **fields,
     )
     try:
         validated = model.model_validate(params)
     except ValidationError as exc:
-        err = exc.errors()[0]
-        loc = ".".join(str(p) for p in err["loc"])
-        more = f" (and {len(exc.errors()) - 1} more error(s))" if len(exc.errors()) > 1 else ""
+        errors = exc.errors()
+        err = _first_error(errors)
+        loc = _loc(tuple(err["loc"]))
+        more = f" (and {len(errors) - 1} more error(s))" if len(errors) > 1 else ""
         if err["type"] == "extra_forbidden":
-            allowed = ", ".join(fields) or "(none)"
+            allowed = list(fields)
+            close = difflib.get_close_matches(str(err["loc"][-1]), allowed, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
             raise ConfigError(
-                f"{where}.{loc}: unknown setting of plugin {name!r}; allowed: {allowed}{more}"
+                f"{where}.{loc}: unknown setting of plugin {name!r}{hint}; allowed: "
+                f"{', '.join(allowed) or '(none)'}{more}"
             ) from None
         if err["type"] == "missing":
             raise ConfigError(f"{where}.{loc}: required setting of plugin {name!r} is missing") from None
         raise ConfigError(
-            f"{where}.{loc}: {err['msg']}; got {err.get('input')!r}{more}"
+            f"{where}.{loc}: {_phrase(err)}; got {_got(err.get('input'))}{more}"
         ) from None
     return {k: getattr(validated, k) for k in params}
+
+
+def is_finite_number(value: Any) -> bool:
+    """True for an int or a finite float (not a bool)."""
+    return (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and math.isfinite(value))

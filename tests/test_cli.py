@@ -246,7 +246,7 @@ def test_export_csv_has_info_columns(tmp_path: Path) -> None:
     ('name = "lattice"\ndivisons = 3', "search.divisons: unknown setting of plugin 'lattice'"),
     ('name = "lattice"\ndivisions = "four"', "search.divisions: Input should be a valid integer"),
     ('name = "latice"', "search.name: unknown search plugin 'latice'"),
-    ('name = "lattice"\ndivisions = 0', "search: plugin 'lattice' rejected its settings"),
+    ('name = "lattice"\ndivisions = 0', "search.divisions: must be >= 1; got 0"),
     ('name = "fixed"\nweights = [[0.5, 0.6]]', "search.weights[0]"),
 ])
 def test_plugin_errors_start_with_the_study_file(toy_two, tmp_path: Path, search: str,

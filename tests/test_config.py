@@ -159,21 +159,26 @@ def test_literal_field_lists_allowed_values(extra: str, expected: str) -> None:
 
 
 @pytest.mark.parametrize(
-    ("extra", "path", "allowed"),
+    ("extra", "path", "hint", "allowed"),
     [
-        ('[executor]\nkindd = "serial"\n', "executor.kindd", "kind, workers, address, connect_timeout"),
-        ('[study]\nnmae = "x"\n', "study.nmae", "name, description, seed"),
-        ('[storage]\ntrajectory = true\n', "storage.trajectory", "path, trajectories"),
-        ('[normalization]\nutopian = [0.0]\n', "normalization.utopian", "kind, utopia, nadir"),
-        ('[reference]\npath = "r.csv"\nfoo = 1\n', "reference.foo", "path, metrics, penalty"),
-        ("[foo]\nx = 1\n", "foo",
+        ('[executor]\nkindd = "serial"\n', "executor.kindd", " (did you mean 'kind'?)",
+         "kind, workers, address, connect_timeout"),
+        ('[study]\nnmae = "x"\n', "study.nmae", " (did you mean 'name'?)",
+         "name, description, seed"),
+        ('[storage]\ntrajectory = true\n', "storage.trajectory", " (did you mean 'trajectories'?)",
+         "path, trajectories"),
+        ('[normalization]\nutopian = [0.0]\n', "normalization.utopian", " (did you mean 'utopia'?)",
+         "kind, utopia, nadir"),
+        ('[reference]\npath = "r.csv"\nfoo = 1\n', "reference.foo", "", "path, metrics, penalty"),
+        ("[foo]\nx = 1\n", "foo", "",
          "study, model, objectives, scalarization, solver, search, reference, normalization, "
          "executor, storage"),
     ],
 )
-def test_unknown_key_names_path_and_allowed_keys(extra: str, path: str, allowed: str) -> None:
+def test_unknown_key_names_path_and_allowed_keys(extra: str, path: str, hint: str,
+                                                 allowed: str) -> None:
     msg = config_error(MINIMAL + extra)
-    assert msg == f"s.toml: {path}: unknown key; allowed keys: {allowed}"
+    assert msg == f"s.toml: {path}: unknown key{hint}; allowed keys: {allowed}"
 
 
 @pytest.mark.parametrize("key", ["base_dir", "source_text"])
@@ -237,7 +242,7 @@ def test_plugin_section_without_name() -> None:
 @pytest.mark.parametrize(
     ("value", "fragment"),
     [
-        ("-1", "study.seed: Input should be greater than or equal to 0; got -1"),
+        ("-1", "study.seed: must be >= 0; got -1"),
         ('"1"', "study.seed: Input should be a valid integer; got '1'"),
         ("1.0", "study.seed: Input should be a valid integer; got 1.0"),
         ("true", "study.seed: Input should be a valid integer; got True"),
@@ -267,7 +272,7 @@ def test_dask_without_address() -> None:
 
 def test_workers_must_be_positive() -> None:
     assert config_error(MINIMAL + "[executor]\nworkers = 0\n") == (
-        "s.toml: executor.workers: Input should be greater than or equal to 1; got 0"
+        "s.toml: executor.workers: must be >= 1; got 0"
     )
 
 
@@ -276,7 +281,7 @@ def test_reference_errors() -> None:
         "s.toml: reference.path: required key is missing"
     )
     assert config_error(MINIMAL + '[reference]\npath = "r.csv"\npenalty = -1.0\n') == (
-        "s.toml: reference.penalty: Input should be greater than 0; got -1.0"
+        "s.toml: reference.penalty: must be > 0; got -1.0"
     )
     msg = config_error(MINIMAL + '[reference]\npath = "r.csv"\n'
                        '[[reference.metrics]]\nname = "rms_sd"\n'

@@ -10,14 +10,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from paretogait_plugins.metrics.rms_sd import RmsSd
 
 from paretogait import registry
-from paretogait.errors import InputError, ReferenceError_
+from paretogait.errors import ConfigError, InputError, ReferenceError_
 from paretogait.interfaces import Model, ReferenceMap, SignalInfo
 from paretogait.paths import shared_data_dir
 from paretogait.records import Trajectory
 from paretogait.reference import Reference, ReferenceCurve, load_reference
-from paretogait_plugins.metrics.rms_sd import RmsSd
 
 GRID = np.array([0.0, 25.0, 50.0, 75.0])
 
@@ -147,8 +147,9 @@ def test_errors(ref: Reference) -> None:
     with pytest.raises(InputError, match="'hip_flexion' has non-finite"):
         RmsSd(quantities=["hip_flexion"]).evaluate(nan, ref, model)
     for bad in ([], "hip_flexion", ["hip_flexion", "hip_flexion"], [1]):
-        with pytest.raises(InputError, match="'quantities' parameter of rms_sd"):
-            RmsSd(quantities=bad).evaluate(traj, ref, model)  # type: ignore[arg-type]
+        # declared in the signature, checked when the study is built
+        with pytest.raises(ConfigError, match=r"^m\.quantities"):
+            registry.create("metrics", "rms_sd", {"quantities": bad}, where="m")
     zero = Reference({"hip_flexion": curve("hip_flexion", [0, 0, 0, 0], [0, 0, 0, 0])})
     with pytest.raises(ReferenceError_, match="SD of 'hip_flexion' is zero"):
         RmsSd(quantities=["hip_flexion"]).evaluate(traj, zero, model)

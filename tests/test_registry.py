@@ -440,7 +440,7 @@ def test_create_wrong_type_is_config_error(value: object) -> None:
 
 def test_create_nested_wrong_type_names_the_setting(local_module: str) -> None:
     registry.register("searches", "local_search", f"{local_module}:LocalSearch")
-    with pytest.raises(ConfigError, match=r"^search\.flags\.1: .*integer"):
+    with pytest.raises(ConfigError, match=r"^search\.flags\[1\]: .*integer"):
         registry.create("searches", "local_search", {"flags": [1, "two"]}, where="search")
 
 
@@ -449,9 +449,46 @@ def test_create_missing_required_setting() -> None:
         registry.create("searches", "fixed", {}, where="search")
 
 
-def test_create_constructor_rejection_is_plugin_error() -> None:
-    with pytest.raises(PluginError, match=r"^search: plugin 'lattice' rejected its settings: .*divisions"):
-        registry.create("searches", "lattice", {"divisions": 0}, where="search")
+def test_create_constructor_rejection_is_plugin_error(local_module: str) -> None:
+    registry.register("searches", "local_search", f"{local_module}:LocalSearch")
+    with pytest.raises(PluginError,
+                       match=r"^search: plugin 'local_search' rejected its settings: .*count"):
+        registry.create("searches", "local_search", {"count": -1}, where="search")
+
+
+@pytest.mark.parametrize(("family", "name", "params", "message"), [
+    ("searches", "lattice", {"divisions": 0}, "search.divisions: must be >= 1; got 0"),
+    ("searches", "lattice", {"divisions": 201},
+     "search.divisions: must be <= 200 (the limit); got 201"),
+    ("searches", "lattice", {"batch_size": -1}, "search.batch_size: must be >= 0; got -1"),
+    ("searches", "fixed", {"weights": []}, "search.weights: must have at least 1 entries"),
+    ("scalarizations", "augmented_chebyshev", {"rho": -0.5}, "search.rho: must be >= 0"),
+    ("scalarizations", "augmented_chebyshev", {"rho": float("nan")},
+     "search.rho: must be a finite number (not NaN or inf); got nan"),
+    ("objectives", "soft_max_activation", {"exponent": 0.0}, "search.exponent: must be > 0"),
+    ("objectives", "metabolic_rate", {"exponent": float("inf")}, "search.exponent: must be a finite"),
+    ("objectives", "cost_of_transport", {"body_mass": -3.0}, "search.body_mass: must be > 0"),
+    ("metrics", "rms_sd", {"quantities": []}, "search.quantities: must have at least 1 entries"),
+    ("metrics", "rms_sd", {"quantities": ["a", "a"]}, "search.quantities: Value error, lists a"),
+    ("models", "toy_point", {"dim": 0}, "search.dim: must be >= 1; got 0"),
+    ("models", "toy_point", {"dim": 10**12}, "search.dim: must be <= 1000 (the limit)"),
+    ("solvers", "toy_analytic", {"delay": -1.0}, "search.delay: must be >= 0"),
+    ("solvers", "toy_analytic", {"tol": 0.0}, "search.tol: must be > 0"),
+])
+def test_constraints_declared_in_the_signature(family: str, name: str, params: dict,
+                                               message: str) -> None:
+    """Constraints written once as ``Annotated[..., Field(...)]`` are checked by create()."""
+    with pytest.raises(ConfigError) as info:
+        registry.create(family, name, params, where="search")
+    assert str(info.value).startswith(message)
+
+
+def test_misspelt_setting_is_named_before_the_missing_one() -> None:
+    with pytest.raises(ConfigError) as info:
+        registry.create("metrics", "rms_sd", {"quantites": ["knee_angle"]}, where="m")
+    msg = str(info.value)
+    assert msg.startswith("m.quantites: unknown setting of plugin 'rms_sd' "
+                          "(did you mean 'quantities'?); allowed: quantities")
 
 
 def test_create_reports_every_error_count(local_module: str) -> None:

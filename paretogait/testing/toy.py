@@ -25,9 +25,10 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
+from pydantic import Field
 
 from paretogait.cache import worker_cache
 from paretogait.errors import InputError
@@ -43,13 +44,17 @@ from paretogait.interfaces import (
 from paretogait.records import SolveResult, Trajectory
 
 __all__ = [
-    "ToyPointModel",
-    "ToyDistance",
     "ToyAnalyticSolver",
+    "ToyDistance",
+    "ToyPointModel",
     "chebyshev_two_anchor",
     "twin_point",
     "twin_reference",
 ]
+
+
+#: Largest toy dimension (the NLP and its signals grow with it).
+MAX_DIM = 1000
 
 
 class ToyPointModel(Model):
@@ -57,9 +62,8 @@ class ToyPointModel(Model):
 
     capabilities = frozenset({"analytic"})
 
-    def __init__(self, *, dim: int = 2, lower: float = -10.0, upper: float = 10.0) -> None:
-        if dim < 1:
-            raise ValueError(f"The 'dim' parameter of toy_point must be >= 1; got {dim}")
+    def __init__(self, *, dim: Annotated[int, Field(ge=1, le=MAX_DIM)] = 2,
+                 lower: float = -10.0, upper: float = 10.0) -> None:
         self.dim = dim
         self.lower = lower
         self.upper = upper
@@ -91,12 +95,22 @@ class ToyDistance(Objective):
     signals = ("x",)
     per_distance = False
 
-    def __init__(self, *, anchor: list[float]) -> None:
+    def __init__(self, *,
+                 anchor: Annotated[list[float], Field(min_length=1, max_length=MAX_DIM)]) -> None:
         self.anchor = anchor
 
     @classmethod
     def example_params(cls) -> dict[str, Any]:
         return {"anchor": [0.0, 0.0]}
+
+    def check_model(self, model: Model) -> None:
+        super().check_model(model)
+        dim = getattr(model, "dim", None)
+        if isinstance(dim, int) and dim != len(self.anchor):
+            raise InputError(
+                f"toy_distance: anchor has {len(self.anchor)} entries, the model's point "
+                f"has {dim} (model.dim)"
+            )
 
     def _integrand(self, s: Mapping[str, Any]) -> Any:
         import casadi as ca
@@ -120,14 +134,24 @@ class ToyAnalyticSolver(Solver):
 
     requires = frozenset({"analytic"})
 
-    def __init__(self, *, delay: float = 0.0, log_path: str | None = None,
-                 max_iter: int = 200, tol: float = 1e-10) -> None:
-        if delay < 0:
-            raise ValueError(f"The 'delay' parameter of toy_analytic must be >= 0; got {delay}")
+    def __init__(self, *, delay: Annotated[float, Field(ge=0, le=3600)] = 0.0,
+                 log_path: str | None = None,
+                 max_iter: Annotated[int, Field(ge=0, le=100_000)] = 200,
+                 tol: Annotated[float, Field(gt=0)] = 1e-10) -> None:
         self.delay = delay
         self.log_path = log_path
         self.max_iter = max_iter
         self.tol = tol
+
+    def check_model(self, model: Model) -> None:
+        super().check_model(model)
+        lower, upper = getattr(model, "lower", None), getattr(model, "upper", None)
+        if isinstance(lower, (int, float)) and isinstance(upper, (int, float)) \
+                and not lower < upper:
+            raise InputError(
+                f"toy_analytic: the model's bounds must satisfy lower < upper; got "
+                f"lower = {lower}, upper = {upper}"
+            )
 
     def _build(self, problem: Problem) -> dict[str, Any]:
         import casadi as ca

@@ -19,11 +19,6 @@ from typing import Any
 import casadi as ca
 import numpy as np
 import pytest
-
-from paretogait import registry
-from paretogait.errors import ConfigError, InputError, PluginError
-from paretogait.interfaces import Model, Objective, SignalInfo
-from paretogait.records import Trajectory
 from paretogait_plugins.objectives.activation_rate import ActivationRate
 from paretogait_plugins.objectives.arm_activation import ArmActivation
 from paretogait_plugins.objectives.cost_of_transport import CostOfTransport
@@ -33,6 +28,11 @@ from paretogait_plugins.objectives.muscle_effort import MuscleEffort, power_sum
 from paretogait_plugins.objectives.passive_torque import PassiveTorque
 from paretogait_plugins.objectives.soft_max_activation import SoftMaxActivation
 from paretogait_plugins.objectives.torque_effort import TorqueEffort
+
+from paretogait import registry
+from paretogait.errors import ConfigError, InputError
+from paretogait.interfaces import Model, Objective, SignalInfo
+from paretogait.records import Trajectory
 
 T = 0.5  # s, half a gait cycle
 N = 26  # nodes
@@ -343,17 +343,18 @@ def test_binding_accepts_signal_infos_and_survives_pickle() -> None:
 # ------------------------------------------------------------- parameters
 @pytest.mark.parametrize("bad", [0.0, -1.0, math.nan, math.inf, "2", True])
 def test_bad_exponent_rejected(bad: Any) -> None:
-    for cls in (MuscleEffort, SoftMaxActivation, MetabolicRate):
-        with pytest.raises(InputError, match="'exponent' parameter"):
-            cls(exponent=bad)
+    """The constraint is declared in the signature and checked by the settings validation."""
+    for name in ("muscle_effort", "soft_max_activation", "metabolic_rate"):
+        with pytest.raises(ConfigError, match=r"^o\.exponent: "):
+            registry.create("objectives", name, {"exponent": bad}, where="o")
 
 
 def test_bad_settings_rejected() -> None:
-    with pytest.raises(InputError, match="'aggregate' parameter of metabolic_rate"):
-        MetabolicRate(aggregate="sum")  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match=r"^o\.aggregate: .*'per_muscle' or 'total'"):
+        registry.create("objectives", "metabolic_rate", {"aggregate": "sum"}, where="o")
     for bad in (0.0, -62.0, math.nan):
-        with pytest.raises(InputError, match="'body_mass' parameter"):
-            CostOfTransport(body_mass=bad)
+        with pytest.raises(ConfigError, match=r"^o\.body_mass: must be"):
+            registry.create("objectives", "cost_of_transport", {"body_mass": bad}, where="o")
 
 
 def test_get_params_roundtrip() -> None:
@@ -404,7 +405,7 @@ def test_registry_create_validates_settings() -> None:
         registry.create("objectives", "muscle_effort", {"exponnent": 3})
     with pytest.raises(ConfigError, match="aggregate"):
         registry.create("objectives", "metabolic_rate", {"aggregate": "sum"})
-    with pytest.raises(PluginError, match="must be > 0"):
+    with pytest.raises(ConfigError, match="must be > 0"):
         registry.create("objectives", "soft_max_activation", {"exponent": -1.0})
 
 

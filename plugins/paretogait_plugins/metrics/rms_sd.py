@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
+from pydantic import AfterValidator, Field
 
 from paretogait.errors import InputError, ReferenceError_
 from paretogait.interfaces import Metric, Model
@@ -12,6 +13,16 @@ from paretogait.records import Trajectory
 from paretogait.reference import Reference, model_curves
 
 __all__ = ["RmsSd"]
+
+
+def _unique(names: list[str]) -> list[str]:
+    if len(set(names)) != len(names):
+        raise ValueError(f"lists a name twice: {names}")
+    return names
+
+
+#: Reference quantity names: at least one, none twice.
+Quantities = Annotated[list[str], Field(min_length=1), AfterValidator(_unique)]
 
 
 class RmsSd(Metric):
@@ -49,27 +60,29 @@ class RmsSd(Metric):
         ``["hip_flexion", "knee_angle", "ankle_angle"]``.
     """
 
-    def __init__(self, *, quantities: list[str]) -> None:
+    def __init__(self, *, quantities: Quantities) -> None:
         self.quantities = quantities
 
     @classmethod
     def example_params(cls) -> dict[str, list[str]]:
         return {"quantities": ["hip_flexion", "knee_angle", "ankle_angle"]}
 
-    def _check_quantities(self) -> list[str]:
-        q = self.quantities
-        if isinstance(q, str) or not isinstance(q, (list, tuple)) or not q \
-                or not all(isinstance(n, str) for n in q):
-            raise InputError(
-                f"The 'quantities' parameter of rms_sd must be a non-empty list of quantity "
-                f"names; got {q!r}"
+    def check_reference(self, reference: Reference, model: Model) -> None:
+        """Check, before any solve, that ``reference`` has every quantity with an SD
+        and that ``model`` maps each onto one of its signals (errors name both)."""
+        names = list(self.quantities)
+        ref = reference.select(names)
+        no_sd = [q for q in names if not ref.get(q).has_sd]
+        if no_sd:
+            raise ReferenceError_(
+                f"metric rms_sd needs the SD of {', '.join(no_sd)}, but reference "
+                f"{reference.source} has none (OpenSim .sto/.mot files hold means only; use a "
+                f"tidy CSV with an sd column)"
             )
-        if len(set(q)) != len(q):
-            raise InputError(f"The 'quantities' parameter of rms_sd lists a name twice: {list(q)}")
-        return list(q)
+        model_curves(ref, model)
 
     def _evaluate(self, trajectory: Trajectory, reference: Any, model: Model) -> float:
-        names = self._check_quantities()
+        names = list(self.quantities)
         if not isinstance(reference, Reference):
             raise InputError(
                 "metric rms_sd needs a paretogait.reference.Reference; got "

@@ -29,9 +29,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import Any
+from typing import Annotated, Any
 
 import casadi as ca
+from pydantic import Field
 
 from paretogait.errors import InputError
 from paretogait.interfaces import Model, Objective
@@ -66,9 +67,7 @@ class CostOfTransport(Objective):
     signals = ("edot",)
     unit = "J/(kg m)"
 
-    def __init__(self, *, body_mass: float | None = None) -> None:
-        if body_mass is not None:
-            _check_mass(self.plugin_name, body_mass, "parameter")
+    def __init__(self, *, body_mass: Annotated[float, Field(gt=0)] | None = None) -> None:
         self.body_mass = body_mass
 
     @classmethod

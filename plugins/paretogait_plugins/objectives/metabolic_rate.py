@@ -29,13 +29,10 @@ from typing import Any, Literal
 
 import casadi as ca
 
-from paretogait.errors import InputError
 from paretogait.interfaces import Objective
-from paretogait_plugins.objectives.muscle_effort import check_exponent, power_sum
+from paretogait_plugins.objectives.muscle_effort import Exponent, power_sum
 
 __all__ = ["MetabolicRate"]
-
-_AGGREGATES = ("per_muscle", "total")
 
 
 class MetabolicRate(Objective):
@@ -59,14 +56,8 @@ class MetabolicRate(Objective):
         self,
         *,
         aggregate: Literal["per_muscle", "total"] = "per_muscle",
-        exponent: float = 2.0,
+        exponent: Exponent = 2.0,
     ) -> None:
-        if aggregate not in _AGGREGATES:
-            raise InputError(
-                f"The 'aggregate' parameter of {self.plugin_name} must be one of "
-                f"{', '.join(map(repr, _AGGREGATES))}; got {aggregate!r}"
-            )
-        check_exponent(self.plugin_name, exponent)
         self.aggregate = aggregate
         self.exponent = exponent
 

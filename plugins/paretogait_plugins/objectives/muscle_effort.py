@@ -27,23 +27,20 @@ from __future__ import annotations
 
 import difflib
 from collections.abc import Mapping, Sequence
-from typing import Any, ClassVar
+from typing import Annotated, Any, ClassVar
 
 import casadi as ca
+from pydantic import Field
 
 from paretogait.errors import InputError
 from paretogait.interfaces import Model, Objective, SignalInfo
 from paretogait.records import Trajectory
 
-__all__ = ["MuscleEffort", "ChannelSelection", "power_sum", "check_exponent"]
+__all__ = ["ChannelSelection", "Exponent", "MuscleEffort", "power_sum"]
 
 
-def check_exponent(owner: str, exponent: float) -> None:
-    """Reject an exponent that is not a finite number > 0 (the project's message format)."""
-    if isinstance(exponent, bool) or not isinstance(exponent, (int, float)):
-        raise InputError(f"The 'exponent' parameter of {owner} must be a number; got {exponent!r}")
-    if not (0 < exponent < float("inf")):
-        raise InputError(f"The 'exponent' parameter of {owner} must be > 0; got {exponent}")
+#: An exponent setting: a finite number > 0 (checked by the study's settings validation).
+Exponent = Annotated[float, Field(gt=0)]
 
 
 def power_sum(x: Any, exponent: float) -> Any:
@@ -209,8 +206,7 @@ class MuscleEffort(ChannelSelection, Objective):
     selection_signal = "a"
     selection_what = "muscles"
 
-    def __init__(self, *, exponent: float = 2.0, muscles: list[str] | None = None) -> None:
-        check_exponent(self._owner(), exponent)
+    def __init__(self, *, exponent: Exponent = 2.0, muscles: list[str] | None = None) -> None:
         self.exponent = exponent
         self.muscles = muscles
 

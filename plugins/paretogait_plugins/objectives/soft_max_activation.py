@@ -18,7 +18,7 @@ integrand is ``a**p`` (smooth); otherwise ``|a|**p``.
 
 from __future__ import annotations
 
-from paretogait_plugins.objectives.muscle_effort import MuscleEffort, check_exponent
+from paretogait_plugins.objectives.muscle_effort import Exponent, MuscleEffort
 
 __all__ = ["SoftMaxActivation"]
 
@@ -40,7 +40,6 @@ class SoftMaxActivation(MuscleEffort):
 
     plugin_name = "soft_max_activation"
 
-    def __init__(self, *, exponent: float = 100.0, muscles: list[str] | None = None) -> None:
-        check_exponent(self._owner(), exponent)
+    def __init__(self, *, exponent: Exponent = 100.0, muscles: list[str] | None = None) -> None:
         self.exponent = exponent
         self.muscles = muscles

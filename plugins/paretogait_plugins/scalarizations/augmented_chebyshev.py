@@ -7,7 +7,9 @@ return (Steuer & Choo 1983; Miettinen 1999, section 3.4.5).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Annotated, Any
+
+from pydantic import Field
 
 from paretogait.interfaces import Scalarization
 
@@ -17,9 +19,7 @@ class AugmentedChebyshev(Scalarization):
 
     uses_epigraph = True
 
-    def __init__(self, *, rho: float = 1.0e-3) -> None:
-        if not rho >= 0:
-            raise ValueError(f"The 'rho' parameter of augmented_chebyshev must be >= 0; got {rho}")
+    def __init__(self, *, rho: Annotated[float, Field(ge=0)] = 1.0e-3) -> None:
         self.rho = rho
 
     def _formulate(self, Jn: list[Any], w: list[Any], t: Any) -> tuple[Any, list[Any]]:

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
-import numpy as np
+from typing import Annotated
 
-from paretogait.errors import InputError
+import numpy as np
+from pydantic import Field
+
 from paretogait.interfaces import Search, check_weights
 
 
@@ -18,7 +20,8 @@ class FixedWeights(Search):
         weights = [[0.25, 0.25, 0.25, 0.25], [0.7, 0.1, 0.1, 0.1]]
     """
 
-    def __init__(self, *, weights: list[list[float]]) -> None:
+    def __init__(self, *, weights: Annotated[list[list[float]],
+                                             Field(min_length=1, max_length=100_000)]) -> None:
         self.weights = weights
 
     @classmethod
@@ -26,8 +29,6 @@ class FixedWeights(Search):
         return {"weights": [[0.5, 0.3, 0.2], [0.2, 0.3, 0.5]]}
 
     def _start(self, n_obj: int, seed: int) -> None:
-        if len(self.weights) == 0:
-            raise InputError("search.weights must list at least one weight vector")
         self.W_ = np.array(
             [check_weights(w, n_obj, what=f"search.weights[{i}]") for i, w in enumerate(self.weights)]
         )

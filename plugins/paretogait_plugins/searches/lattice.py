@@ -8,10 +8,18 @@ a Pareto front; asked in batches of ``batch_size`` (all at once when 0).
 
 from __future__ import annotations
 
+import math
+from typing import Annotated
+
 import numpy as np
+from pydantic import Field
 
 from paretogait.errors import InputError
 from paretogait.interfaces import Search
+
+#: Finest lattice (steps per axis) and largest number of lattice points.
+MAX_DIVISIONS = 200
+MAX_POINTS = 100_000
 
 
 def das_dennis(n_obj: int, divisions: int) -> np.ndarray:
@@ -28,17 +36,18 @@ def das_dennis(n_obj: int, divisions: int) -> np.ndarray:
 class SimplexLattice(Search):
     """Every weight vector of a simplex lattice with ``divisions`` steps per axis."""
 
-    def __init__(self, *, divisions: int = 4, batch_size: int = 0) -> None:
-        if divisions < 1:
-            raise ValueError(f"The 'divisions' parameter of lattice must be >= 1; got {divisions}")
-        if batch_size < 0:
-            raise ValueError(f"The 'batch_size' parameter of lattice must be >= 0; got {batch_size}")
+    def __init__(self, *, divisions: Annotated[int, Field(ge=1, le=MAX_DIVISIONS)] = 4,
+                 batch_size: Annotated[int, Field(ge=0)] = 0) -> None:
         self.divisions = divisions
         self.batch_size = batch_size
 
     def _start(self, n_obj: int, seed: int) -> None:
-        if self.divisions > 200:
-            raise InputError(f"search.divisions = {self.divisions} is too fine (at most 200)")
+        size = math.comb(self.divisions + n_obj - 1, n_obj - 1)
+        if size > MAX_POINTS:
+            raise InputError(
+                f"search.divisions = {self.divisions} with {n_obj} objectives makes a lattice of "
+                f"{size} weight vectors; the limit is {MAX_POINTS}"
+            )
         self.W_ = das_dennis(n_obj, self.divisions)
         self.next_ = 0
 
