@@ -47,7 +47,8 @@ from paretogait.errors import ConfigError, InputError, ParetogaitError, Referenc
 from paretogait.executors import make_executor
 from paretogait.interfaces import Metric, Model, Normalization, Objective, Problem, Search, Solver
 from paretogait.records import Evaluation, SolveResult
-from paretogait.storage import StudyStore, worker_id
+from paretogait.storage import StudyStore, remove_empty_study, worker_id
+from paretogait.validation import validate_study
 
 __all__ = ["Study", "StudySummary", "BuiltStudy", "build_study", "Task", "run_task"]
 
@@ -308,7 +309,7 @@ class Study:
     """
 
     def __init__(self, spec: StudySpec, *, out: str | Path | None = None,
-                 resume: bool = False) -> None:
+                 resume: bool = False, restart_empty: bool = False) -> None:
         self.spec = spec
         self.built = build_study(spec)
         if out is None:
@@ -317,19 +318,27 @@ class Study:
             )
         self.path = Path(out)
         self.resume = resume
-        if self.path.exists() and not resume:
+        self.restart_empty = restart_empty
+        if resume and restart_empty:
+            raise InputError("--resume and --restart-empty exclude each other; give one")
+        # every check that needs no solve, before the study file is created
+        self.plan = validate_study(self.built, self.path)
+        if self.path.exists() and not (resume or restart_empty):
             raise StoreError(
-                f"{self.path} already exists; continue it with --resume or choose another --out"
+                f"{self.path} already exists; continue it with --resume, restart it with "
+                f"--restart-empty if it holds no completed evaluation, or choose another --out"
             )
 
     @classmethod
     def from_file(cls, path: str | Path, *, out: str | Path | None = None,
-                  resume: bool = False) -> Study:
-        return cls(load_study_file(path), out=out, resume=resume)
+                  resume: bool = False, restart_empty: bool = False) -> Study:
+        return cls(load_study_file(path), out=out, resume=resume, restart_empty=restart_empty)
 
     # -------------------------------------------------------------- helpers
     def _open_store(self) -> StudyStore:
         b = self.built
+        if self.path.exists() and self.restart_empty:
+            remove_empty_study(self.path)
         if self.path.exists():
             store = StudyStore.open(self.path, "a")
             try:

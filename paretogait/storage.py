@@ -34,6 +34,7 @@ import re
 import socket
 import time
 from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -45,7 +46,8 @@ from paretogait.interfaces import Normalization
 from paretogait.pareto import non_dominated
 from paretogait.records import Evaluation, SolveResult, Trajectory
 
-__all__ = ["SCHEMA_VERSION", "FORMAT", "StudyStore", "StoredStudy", "open_study", "worker_id"]
+__all__ = ["SCHEMA_VERSION", "FORMAT", "StudyStore", "StoredStudy", "open_study", "worker_id",
+           "check_header", "check_integrity", "remove_empty_study"]
 
 SCHEMA_VERSION = 1
 FORMAT = "paretogait-study"
@@ -152,8 +154,56 @@ def _set_fixed_text(attrs: Any, name: str, text: str) -> None:
     attrs.create(name, data=np.bytes_(raw), dtype=h5py.string_dtype("utf-8", max(len(raw), 1)))
 
 
+_HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+
+
 def _is_lock_error(exc: OSError) -> bool:
-    return "lock" in str(exc).lower()
+    """HDF5 could not lock the file: another process holds it open for writing.
+
+    Decided by the errno (EAGAIN from ``flock``) or HDF5's own phrase, never by
+    the bare word "lock", which a truncation message also contains
+    ("sblock->base_addr").
+    """
+    return isinstance(exc, BlockingIOError) or "unable to lock file" in str(exc).lower()
+
+
+def _has_hdf5_signature(path: Path) -> bool:
+    """The HDF5 signature at offset 0, 512, 1024, 2048... (where a superblock may start)."""
+    size = path.stat().st_size
+    with path.open("rb") as fh:
+        offset = 0
+        while offset + len(_HDF5_SIGNATURE) <= size:
+            fh.seek(offset)
+            if fh.read(len(_HDF5_SIGNATURE)) == _HDF5_SIGNATURE:
+                return True
+            offset = 512 if offset == 0 else offset * 2
+    return False
+
+
+def _open_error(path: Path, exc: OSError) -> StoreError:
+    """What an HDF5 open error means, in words: not HDF5, truncated, damaged."""
+    text = str(exc)
+    try:
+        size = path.stat().st_size
+        signed = _has_hdf5_signature(path)
+    except OSError as err:
+        return StoreError(f"{path} cannot be read: {err.strerror or err}")
+    if size == 0:
+        return StoreError(f"{path} is not a paretogait study: the file is empty (0 bytes)")
+    if not signed:
+        return StoreError(
+            f"{path} is not a paretogait study: not a readable HDF5 file (no HDF5 signature)"
+        )
+    low = text.lower()
+    if "truncated file" in low or "bad byte number" in low or "eof" in low:
+        m = re.search(r"eof = (\d+).*stored_eof = (\d+)", text)
+        detail = (f" (it ends at byte {m.group(1)}, its header says {m.group(2)})" if m
+                  else f" ({size} bytes)")
+        return StoreError(
+            f"{path} is a truncated HDF5 file{detail}: it was cut short (an interrupted copy or "
+            f"a full disk); restore it from a complete copy"
+        )
+    return StoreError(f"{path} is a damaged HDF5 file and cannot be opened ({text})")
 
 
 def _open_h5(path: Path, mode: str) -> tuple[Any, bool]:
@@ -161,16 +211,21 @@ def _open_h5(path: Path, mode: str) -> tuple[Any, bool]:
 
     A file that another process holds open for writing (a running study)
     cannot be locked: for reading it is opened anyway without HDF5 file
-    locking (h5py >= 3.5), for appending the error says so.
+    locking (h5py >= 3.5), for appending the error says so.  Every other
+    failure is classified by :func:`_open_error` (empty, not HDF5,
+    truncated, damaged, unreadable).
     """
     h5py = _h5py()
+    if path.is_dir():
+        raise StoreError(f"{path} is a folder, not a study file")
+    if not os.access(path, os.R_OK) or (mode != "r" and not os.access(path, os.W_OK)):
+        need = "read" if mode == "r" else "read and written"
+        raise StoreError(f"{path} cannot be {need} (permission denied)")
     try:
         return h5py.File(path, mode), False
     except OSError as exc:
         if not _is_lock_error(exc):
-            raise StoreError(
-                f"{path} is not a paretogait study: not a readable HDF5 file ({exc})"
-            ) from None
+            raise _open_error(path, exc) from None
         if mode != "r":
             raise StoreError(
                 f"{path} is being written by another process (is its study still running?); "
@@ -188,6 +243,29 @@ def _open_h5(path: Path, mode: str) -> tuple[Any, bool]:
             f"{path} is being written by another process (a running study) and cannot be "
             f"read now ({exc})"
         ) from None
+
+
+def remove_empty_study(path: str | Path) -> None:
+    """Delete a study file that holds no completed evaluation (``--restart-empty``).
+
+    Refuses anything else: a file that is not a readable study, one being
+    written by a running study, or one with a completed evaluation.
+    """
+    path = Path(path)
+    with StudyStore.open(path, "r") as store:
+        if store.being_written:
+            raise StoreError(
+                f"{path} is being written by another process (is its study still running?); "
+                f"not restarting it"
+            )
+        states = store.read_columns(["state"])["state"]
+    done = int(np.sum(states == "COMPLETE"))
+    if done:
+        raise StoreError(
+            f"{path} holds {done} completed evaluation(s); --restart-empty only restarts a study "
+            f"file without any (continue it with --resume or choose another --out)"
+        )
+    path.unlink()
 
 
 class StudyStore:
@@ -216,10 +294,13 @@ class StudyStore:
         path = Path(path)
         if path.exists():
             raise StoreError(f"{path} already exists; resume it with --resume or choose another --out")
-        path.parent.mkdir(parents=True, exist_ok=True)
         from paretogait import __version__
 
-        h5 = h5py.File(path, "w-")
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            h5 = h5py.File(path, "w-")
+        except OSError as exc:
+            raise StoreError(f"cannot create {path}: {exc.strerror or exc}") from None
         a = h5.attrs
         a["format"] = FORMAT
         a["schema_version"] = SCHEMA_VERSION
@@ -238,21 +319,24 @@ class StudyStore:
         ev.attrs["n_committed"] = 0
         for name, kind in _SCALAR_COLUMNS.items():
             dtype = _text_dtype(name) if kind == "s" else {"i": "i8", "f": "f8"}[kind]
-            ev.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(256,))
+            ev.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(256,),
+                              fletcher32=True)
         for name, width in _VECTOR_COLUMNS.items():
             k = n_obj if width == "n_obj" else n_dev
             # a zero-width column (no metrics) needs an unlimited second axis to be chunked
             ev.create_dataset(name, shape=(0, k), maxshape=(None, k if k else None), dtype="f8",
-                              chunks=(256, max(k, 1)))
+                              chunks=(256, max(k, 1)), fletcher32=True)
         idx = h5.create_group("ragged_index")
         idx.attrs["n_committed"] = 0
         for name, dtype in (("eval_id", "i8"), ("start", "i8"), ("stop", "i8"),
                             ("name", _text_dtype("name"))):
-            idx.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(1024,))
+            idx.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(1024,),
+                               fletcher32=True)
         h5.create_group("ragged")
         pareto = h5.create_group("pareto")
         for name in ("objective", "deviation"):
-            pareto.create_dataset(name, shape=(0,), maxshape=(None,), dtype="i8", chunks=(256,))
+            pareto.create_dataset(name, shape=(0,), maxshape=(None,), dtype="i8", chunks=(256,),
+                                  fletcher32=True)
         h5.flush()
         return cls(path, h5, "a")
 
@@ -269,12 +353,14 @@ class StudyStore:
         h5, being_written = _open_h5(path, mode)
         try:
             check_header(path, h5)
-        except StoreError:
+            check_integrity(path, h5)
+            store = cls(path, h5, mode, being_written=being_written)
+            if mode != "r":
+                with corrupted_data_errors(path):
+                    store._truncate_uncommitted()
+        except BaseException:
             h5.close()
             raise
-        store = cls(path, h5, mode, being_written=being_written)
-        if mode != "r":
-            store._truncate_uncommitted()
         return store
 
     def close(self) -> None:
@@ -304,8 +390,8 @@ class StudyStore:
             del self.h5["normalization"]
         g = self.h5.create_group("normalization")
         g.attrs["kind"] = kind
-        g.create_dataset("utopia", data=np.asarray(norm.utopia, dtype=float))
-        g.create_dataset("nadir", data=np.asarray(norm.nadir, dtype=float))
+        g.create_dataset("utopia", data=np.asarray(norm.utopia, dtype=float), fletcher32=True)
+        g.create_dataset("nadir", data=np.asarray(norm.nadir, dtype=float), fletcher32=True)
         self.h5.flush()
 
     def read_normalization(self) -> Normalization | None:
@@ -362,7 +448,7 @@ class StudyStore:
         group = self.h5["ragged"]
         if path not in group:
             ds = group.create_dataset(path, shape=(data.shape[0], 0), maxshape=(data.shape[0], None),
-                                      dtype="f8", chunks=(data.shape[0], 4096))
+                                      dtype="f8", chunks=(data.shape[0], 4096), fletcher32=True)
             if labels is not None:
                 _set_fixed_text(ds.attrs, "labels", json.dumps(list(labels)))
             if unit is not None:
@@ -480,10 +566,15 @@ class StudyStore:
         g = self.h5["evaluations"]
         n = int(g.attrs["n_committed"])
         names = list(names) if names is not None else list(_SCALAR_COLUMNS) + list(_VECTOR_COLUMNS)
-        return {name: _decode(g[name][:n]) for name in names}
+        with corrupted_data_errors(self.path):
+            return {name: _decode(g[name][:n]) for name in names}
 
     def read(self) -> StoredStudy:
         p = self.h5["pareto"]
+        with corrupted_data_errors(self.path):
+            return self._read(p)
+
+    def _read(self, p: Any) -> StoredStudy:
         return StoredStudy(
             attrs=self.attrs,
             columns=self.read_columns(),
@@ -614,15 +705,29 @@ def _check_info(info: Any) -> dict[str, float]:
     return out
 
 
+def _int_attr(path: Path, attrs: Any, name: str, where: str) -> int:
+    value = attrs.get(name)
+    if isinstance(value, np.ndarray) and value.shape == ():
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise StoreError(
+            f"{path} is not a readable paretogait study: attribute {where}{name} is not an integer "
+            f"(got {value!r}); the file was changed by something else than paretogait"
+        )
+    return int(value)
+
+
 def check_header(path: Path, h5: Any) -> None:
     """Raise a :class:`StoreError` saying what to do when ``h5`` is not a readable study."""
     fmt = h5.attrs.get("format")
-    fmt = fmt.decode() if isinstance(fmt, bytes) else fmt
-    if fmt != FORMAT:
+    fmt = fmt.decode("utf-8", "replace") if isinstance(fmt, bytes) else fmt
+    if not isinstance(fmt, str) or fmt != FORMAT:
         raise StoreError(
             f"{path} is an HDF5 file but not a paretogait study (no format = {FORMAT!r} attribute)"
         )
-    version = int(h5.attrs.get("schema_version", -1))
+    if "schema_version" not in h5.attrs:
+        raise StoreError(f"{path} is not a readable paretogait study: no schema_version attribute")
+    version = _int_attr(path, h5.attrs, "schema_version", "")
     if version != SCHEMA_VERSION:
         if version > SCHEMA_VERSION:
             what = "upgrade paretogait (pip install -U paretogait) to read it"
@@ -638,6 +743,71 @@ def check_header(path: Path, h5: Any) -> None:
     for group in ("evaluations", "ragged_index", "ragged", "pareto"):
         if group not in h5:
             raise StoreError(f"{path} is not a complete paretogait study: group /{group} is missing")
+
+
+def _json_names(path: Path, attrs: Any, name: str) -> list[str]:
+    raw = attrs.get(name)
+    try:
+        value = json.loads(_attr_text(raw))
+    except (TypeError, ValueError):
+        value = None
+    if not isinstance(value, list) or not all(isinstance(x, str) for x in value):
+        raise StoreError(
+            f"{path} is not a readable paretogait study: attribute {name} is not a JSON list "
+            f"of names"
+        )
+    return value
+
+
+def check_integrity(path: Path, h5: Any) -> None:
+    """Cross-check the committed counts against the datasets; refuse, never repair.
+
+    ``n_committed`` of ``/evaluations`` and ``/ragged_index`` must be integers
+    no larger than any of their datasets (longer datasets are a half-written
+    append, which a writer truncates); the vector columns must be as wide as
+    the stored objective names and metric labels.
+    """
+    bad = f"{path} is a damaged paretogait study"
+    for name in ("study_name", "study_text", "paretogait_version", "plugins"):
+        if name not in h5.attrs:
+            raise StoreError(f"{bad}: attribute {name} is missing")
+    n_obj = len(_json_names(path, h5.attrs, "objective_names"))
+    n_dev = len(_json_names(path, h5.attrs, "metric_labels"))
+    for group, columns in (("evaluations", [*_SCALAR_COLUMNS, *_VECTOR_COLUMNS]),
+                           ("ragged_index", ["eval_id", "start", "stop", "name"])):
+        g = h5[group]
+        n = _int_attr(path, g.attrs, "n_committed", f"/{group} ")
+        if n < 0:
+            raise StoreError(f"{bad}: /{group} n_committed = {n} is negative")
+        for name in columns:
+            ds = g.get(name)
+            if ds is None or not hasattr(ds, "shape") or len(ds.shape) < 1:
+                raise StoreError(f"{bad}: dataset /{group}/{name} is missing")
+            if ds.shape[0] < n:
+                raise StoreError(
+                    f"{bad}: /{group} says {n} committed rows but /{group}/{name} holds "
+                    f"{ds.shape[0]}; refusing to read or extend it (restore it from a copy)"
+                )
+    ev = h5["evaluations"]
+    for name, width in _VECTOR_COLUMNS.items():
+        k = n_obj if width == "n_obj" else n_dev
+        shape = ev[name].shape
+        if len(shape) != 2 or shape[1] != k:
+            raise StoreError(
+                f"{bad}: /evaluations/{name} has shape {shape}, expected (rows, {k})"
+            )
+
+
+@contextmanager
+def corrupted_data_errors(path: Path) -> Iterator[None]:
+    """An HDF5 read error (a failed Fletcher-32 checksum, a damaged chunk) as a StoreError."""
+    try:
+        yield
+    except OSError as exc:
+        raise StoreError(
+            f"{path}: stored data is corrupted and cannot be read ({exc}); restore the file "
+            f"from a copy"
+        ) from None
 
 
 def open_study(path: str | Path) -> StoredStudy:

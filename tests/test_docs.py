@@ -381,7 +381,24 @@ def test_schema_error_messages_are_real(quickstart_h5: Path, tmp_path: Path,
     with h5py.File("S.h5", "a") as f:
         del f["ragged"]
     actual.append(_show_error())
+    data = quickstart_h5.read_bytes()
+    Path("S.h5").write_bytes(data[:4096])
+    actual.append(_show_error().replace(f"says {len(data)}", "says 46286"))
+    shutil.copy(quickstart_h5, "S.h5")
+    with h5py.File("S.h5", "a") as f:
+        f["evaluations"].attrs["n_committed"] = 99
+    actual.append(_show_error().replace(
+        f"holds {f_rows(quickstart_h5)}", "holds 31"))
+    shutil.copy(quickstart_h5, "S.h5")
+    with h5py.File("S.h5", "a") as f:
+        f.attrs["schema_version"] = "one"
+    actual.append(_show_error())
     assert actual == documented
+
+
+def f_rows(path: Path) -> int:
+    with h5py.File(path, "r") as f:
+        return int(f["evaluations/eval_id"].shape[0])
 
 
 def _show_error() -> str:

@@ -2,6 +2,8 @@
 
 Bad input (any :class:`paretogait.errors.ParetogaitError`) prints one line,
 ``error: <what is wrong>``, on stderr and exits with code 2; no traceback.
+A file-system error (``OSError``: a missing or unwritable folder, a full
+disk) is the user's environment, not a bug: one line and exit code 2 too.
 """
 
 from __future__ import annotations
@@ -30,9 +32,24 @@ def user_errors() -> Iterator[None]:
     try:
         yield
     except ParetogaitError as exc:
-        message = " ".join(str(exc).split("\n"))
-        typer.echo(f"error: {message}", err=True)
-        raise typer.Exit(code=2) from None
+        fail(str(exc))
+    except OSError as exc:
+        fail(os_error_message(exc))
+
+
+def fail(message: str) -> None:
+    """Print ``error: message`` (one line) on stderr and exit with code 2."""
+    message = " ".join(str(message).split())
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(code=2)
+
+
+def os_error_message(exc: OSError) -> str:
+    """A file-system error in one line: the file, then what the system said."""
+    what = exc.strerror or str(exc) or type(exc).__name__
+    if exc.filename is not None:
+        return f"{exc.filename}: {what}"
+    return what
 
 
 def _version(value: bool) -> None:

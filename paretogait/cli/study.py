@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import csv
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import typer
 
 from paretogait.cli.app import user_errors
+
+if TYPE_CHECKING:
+    from paretogait.storage import StoredStudy
 
 app = typer.Typer(help="Run, inspect and export studies.", no_args_is_help=True)
 
@@ -20,14 +24,26 @@ def run(
                              help="HDF5 study file to write (default: [storage] path or NAME.h5)."),
     resume: bool = typer.Option(False, "--resume",
                                 help="Continue an existing study file (created when missing)."),
+    restart_empty: bool = typer.Option(
+        False, "--restart-empty",
+        help="Start again from a corrected study file when the study file exists but holds no "
+             "completed evaluation (it is replaced); refused otherwise."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress output."),
 ) -> None:
     """Run a study: every evaluation is stored in the HDF5 file as soon as it is done."""
     from paretogait.runner import Study
 
-    with user_errors():
-        study = Study.from_file(study_file, out=out, resume=resume)
-        summary = study.run(progress=False if quiet else None)
+    created: Path | None = None
+    try:
+        with user_errors():
+            study = Study.from_file(study_file, out=out, resume=resume,
+                                    restart_empty=restart_empty)
+            created = None if study.path.exists() else study.path
+            summary = study.run(progress=False if quiet else None)
+    except typer.Exit as exc:
+        if exc.exit_code == 2 and created is not None:
+            _remove_if_empty(created)
+        raise
     anchors = (f" + {summary.n_anchors} anchors ({summary.n_new_anchors} new)"
                if summary.n_anchors else "")
     typer.echo(
@@ -37,6 +53,50 @@ def run(
     )
     if summary.best_eval_id is not None:
         typer.echo(f"best: evaluation {summary.best_eval_id}, deviation {summary.best_fitness:.4g}")
+
+
+def _remove_if_empty(path: Path) -> None:
+    """After a refused run: remove the study file this run created if it holds no
+    completed evaluation (its failures are in the error message), and say so."""
+    from paretogait.errors import ParetogaitError
+    from paretogait.storage import remove_empty_study
+
+    if not path.exists():
+        return
+    try:
+        remove_empty_study(path)
+    except (ParetogaitError, OSError):
+        typer.echo(f"note: {path} was kept (it holds completed evaluations)", err=True)
+        return
+    typer.echo(f"note: removed {path}, which this run created; it held no completed "
+               f"evaluation", err=True)
+
+
+@app.command("check")
+def check(
+    study_file: Path = typer.Argument(..., help="Study file (TOML) to check."),
+    out: Path = typer.Option(None, "--out", "-o",
+                             help="HDF5 study file it would write (default: [storage] path or "
+                                  "NAME.h5)."),
+) -> None:
+    """Run every check a study gets before its file is created, and say what it would do
+    (evaluations, anchors, executor), without solving or writing anything."""
+    from paretogait.config import load_study_file
+    from paretogait.runner import build_study
+    from paretogait.validation import validate_study
+
+    with user_errors():
+        spec = load_study_file(study_file)
+        built = build_study(spec)
+        if out is None:
+            out = spec.resolve(spec.storage.path) if spec.storage.path else Path(
+                f"{spec.study.name}.h5")
+        plan = validate_study(built, out)
+    for line in plan.lines():
+        typer.echo(line)
+    if plan.out_state == "exists":
+        typer.echo(f"note: {plan.out} exists: `study run` needs --resume (same study) or "
+                   f"--restart-empty (no completed evaluation in it)")
 
 
 def _fmt(v: np.ndarray) -> str:
@@ -121,16 +181,42 @@ def export(
             raise InputError("nothing to export: give --csv DIR and/or --toml FILE")
         if toml is not None:
             text = read_study_text(study)
-            if toml.exists():
+            if toml.exists() or toml.is_symlink():
                 raise InputError(f"{toml} already exists; not overwriting it")
-            toml.write_text(text, encoding="utf-8")
+            _check_writable_parent(toml, "--toml")
+            with toml.open("x", encoding="utf-8") as fh:
+                fh.write(text)
             typer.echo(f"wrote {toml}")
         if csv_dir is None:
             return
+        if csv_dir.exists() and not csv_dir.is_dir():
+            raise InputError(f"--csv {csv_dir} is a file; give a folder")
+        if not csv_dir.exists():
+            _check_writable_parent(csv_dir, "--csv")
         with StudyStore.open(study, "r") as store:
             st = store.read()
             info = store.read_info_table()
         csv_dir.mkdir(parents=True, exist_ok=True)
+        _write_csv(study, csv_dir, st, info)
+
+
+def _check_writable_parent(path: Path, option: str) -> None:
+    """Refuse ``path`` when its first existing ancestor is a file or cannot be written."""
+    import os
+
+    from paretogait.errors import InputError
+
+    existing = Path(os.path.abspath(path)).parent
+    while not existing.exists() and existing.parent != existing:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise InputError(f"{option} {path}: {existing} is a file, not a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise InputError(f"{option} {path}: the folder {existing} cannot be written")
+
+
+def _write_csv(study: Path, csv_dir: Path, st: StoredStudy,
+               info: dict[int, dict[str, float]]) -> None:
     if st.being_written:
         typer.echo(_being_written_note(study), err=True)
     cols = st.columns
