@@ -1,8 +1,11 @@
 """A study killed with SIGKILL mid-run and resumed keeps everything it stored.
 
-A real subprocess (the CLI, with a real process pool) is killed, with all its
-workers, while it is solving; the file must open, hold every evaluation
-stored before the kill, and the resumed run must solve none of them again.
+A real subprocess (the CLI, with a real process pool) is killed while it is
+solving: the runner alone (``solving``; its workers and the multiprocessing
+resource tracker must end by themselves within 5 s and release its output),
+or the whole process group (``writing``).  The file must open, hold every
+evaluation stored before the kill, and the resumed run must solve none of
+them again.
 """
 
 from __future__ import annotations
@@ -56,6 +59,24 @@ workers = 2
 """
 
 
+def _session_processes(sid: int) -> dict[int, str]:
+    """Live (not zombie) processes of session ``sid``: pid -> command line."""
+    out = {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            stat = Path(f"/proc/{entry}/stat").read_text()
+            cmdline = Path(f"/proc/{entry}/cmdline").read_bytes().replace(b"\0", b" ")
+        except OSError:
+            continue
+        fields = stat[stat.rindex(")") + 2:].split()
+        state, session = fields[0], int(fields[3])
+        if session == sid and state not in ("Z", "X"):
+            out[int(entry)] = cmdline.decode(errors="replace")[:120]
+    return out
+
+
 def _solved(log: Path) -> list[str]:
     return log.read_text().splitlines() if log.exists() else []
 
@@ -94,8 +115,22 @@ def test_sigkill_then_resume(tmp_path: Path, case: str) -> None:
             if line.startswith("stored evaluation"):
                 seen += 1
         assert seen >= kill_after, f"the study did not get going (exit {proc.poll()})"
-        os.killpg(proc.pid, signal.SIGKILL)  # the runner and every worker, no clean-up
+        if case == "solving":
+            helpers = set(_session_processes(proc.pid)) - {proc.pid}
+            assert len(helpers) >= 3, helpers  # 2 workers and the resource tracker
+            os.kill(proc.pid, signal.SIGKILL)  # the runner only, no clean-up
+            proc.wait(timeout=30)
+            deadline = time.monotonic() + 5.0
+            while _session_processes(proc.pid) and time.monotonic() < deadline:
+                time.sleep(0.1)
+            survivors = _session_processes(proc.pid)
+            assert not survivors, f"outlived the runner by 5 s: {survivors}"
+            proc.stdout.read()  # end of file: nothing holds the runner's output open
+        else:
+            os.killpg(proc.pid, signal.SIGKILL)  # the runner and every worker, no clean-up
     finally:
+        if _session_processes(proc.pid):
+            os.killpg(proc.pid, signal.SIGKILL)
         proc.wait(timeout=30)
         proc.stdout.close()
     assert proc.returncode == -signal.SIGKILL
