@@ -23,20 +23,26 @@
   from a design that runs 10 s often falls); without elitism the search
   distribution can drift away from a lucky best and stall, which is what the
   speed-curriculum stages of running did.
-* **Resumable**: with ``checkpoint`` (a file path) the strategy, the best
-  design and the history are written (atomically) after every generation; a
-  later call with the same problem, settings, weights and seed resumes from
-  the last completed generation.  A checkpoint of a different run is an
-  error, never silently overwritten.
+* **Resumable**: with ``checkpoint`` (a file path) every generation's
+  candidates and fitness values, the best design and the history are written
+  (atomically) after every generation, as an NPZ file of plain arrays and a
+  JSON header (never a pickle: a checkpoint named by a study file cannot run
+  code).  A later call with the same problem, settings, weights and seed
+  checks the file against the run (fingerprint, sizes, finite values) and
+  resumes by replaying CMA-ES from its seed through the stored generations
+  (``ask`` must give the stored candidates; ``tell`` the stored fitness), so
+  the strategy is exactly where it was.  A checkpoint of a different run is
+  an error, never silently overwritten.
 """
 
 from __future__ import annotations
 
 import hashlib
+import json
 import multiprocessing
 import os
-import pickle
 import time
+import zipfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -103,13 +109,84 @@ def _fingerprint(problem: Any, settings: FitnessSettings, names: list[str], w: n
     return h.hexdigest()[:16]
 
 
+_CHECKPOINT_FORMAT = "paretogait-reflex-cmaes"
+_CHECKPOINT_VERSION = 1
+
+
 def _save(path: Path, state: dict[str, Any]) -> None:
+    """Write a checkpoint atomically: NPZ of plain arrays (no pickle) with a JSON header."""
+    best = state["best"]
+    meta = {
+        "format": _CHECKPOINT_FORMAT, "version": _CHECKPOINT_VERSION,
+        "fingerprint": state["fingerprint"], "generation": int(state["generation"]),
+        "evaluations": int(state["evaluations"]), "stop": str(state.get("stop", "")),
+        "history": state["history"],
+        "best": None if best is None else {**asdict(best), "J": np.asarray(best.J, float).tolist()},
+    }
+    Z = np.asarray(state["asked"], dtype=float)
+    F = np.asarray(state["told"], dtype=float)
     tmp = path.with_name(path.name + ".tmp")
     with open(tmp, "wb") as fh:
-        pickle.dump(state, fh)
+        np.savez(fh, meta=np.array(json.dumps(meta)), best_x=np.asarray(state["best_x"], float),
+                 asked=Z, told=F)
         fh.flush()
         os.fsync(fh.fileno())
     os.replace(tmp, path)
+
+
+def _load(path: Path, key: str, n: int, lam: int) -> dict[str, Any]:
+    """Read a checkpoint and check it against this run before anything of it is used."""
+    def unreadable(why: str) -> InputError:
+        return InputError(f"reflex: checkpoint {path} cannot be read ({why}); remove it or choose another")
+
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {k: np.asarray(data[k]) for k in ("meta", "best_x", "asked", "told")}
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+        raise unreadable(f"not a paretogait NPZ checkpoint: {exc}") from None
+    try:
+        meta = json.loads(str(arrays["meta"][()]))
+    except (ValueError, TypeError) as exc:
+        raise unreadable(f"bad header: {exc}") from None
+    if not isinstance(meta, dict) or meta.get("format") != _CHECKPOINT_FORMAT \
+            or meta.get("version") != _CHECKPOINT_VERSION:
+        raise unreadable("not a paretogait reflex checkpoint of this version")
+    if meta.get("fingerprint") != key:
+        raise InputError(
+            f"reflex: checkpoint {path} belongs to a different optimisation (other problem, settings, "
+            "weights, seed or population); remove it or choose another file"
+        )
+    Z, F, best_x = arrays["asked"], arrays["told"], arrays["best_x"]
+    g = meta.get("generation")
+    history = meta.get("history")
+    if (not isinstance(g, int) or g < 0 or Z.dtype.kind != "f" or F.dtype.kind != "f"
+            or Z.ndim != 3 or Z.shape[0] != g or Z.shape[1:] != (lam, n)
+            or F.shape != (g, lam) or best_x.shape != (n,) or not isinstance(history, list)
+            or len(history) != g or not isinstance(meta.get("evaluations"), int)):
+        raise unreadable(f"its arrays do not fit this run ({n} parameters, population {lam})")
+    if not (np.all(np.isfinite(Z)) and np.all(np.isfinite(best_x)) and not np.any(np.isnan(F))):
+        raise unreadable("non-finite candidates or NaN fitness")
+    best = meta.get("best")
+    if best is not None:
+        try:
+            best = CandidateScore(**{**best, "J": np.asarray(best.get("J", []), dtype=float)})
+        except (TypeError, ValueError) as exc:
+            raise unreadable(f"bad best score: {exc}") from None
+    return {"fingerprint": key, "generation": g, "evaluations": meta["evaluations"],
+            "best_x": best_x, "best": best, "history": history, "stop": str(meta.get("stop", "")),
+            "asked": [z for z in Z], "told": [f for f in F]}
+
+
+def _replay(es: Any, state: dict[str, Any], path: Path) -> None:
+    """Bring a freshly seeded strategy to the checkpoint's generation (exactly)."""
+    for g, (Z, F) in enumerate(zip(state["asked"], state["told"])):
+        asked = np.asarray(es.ask(), dtype=float)
+        if asked.shape != Z.shape or not np.array_equal(asked, Z):
+            raise InputError(
+                f"reflex: checkpoint {path} does not replay: generation {g + 1} of CMA-ES samples "
+                f"other candidates now (another cma version?); remove it or choose another file"
+            )
+        es.tell(list(asked), F.tolist())
 
 
 def optimize(
@@ -150,25 +227,15 @@ def optimize(
         raise InputError(f"reflex: popsize must be >= 2; got {lam}")
     key = _fingerprint(problem, settings, names, w, seed, lam, sigma0, bool(elitist))
     path = Path(checkpoint) if checkpoint else None
-    state: dict[str, Any] | None = None
+    opts = {"bounds": [0.0, 1.0], "popsize": lam, "seed": int(seed) + 1, "verbose": -9,
+            "maxiter": 10**9, "tolx": 1e-8, "tolfun": 1e-9, "CMA_elitist": bool(elitist)}
+    es = cma.CMAEvolutionStrategy(z0, sigma0, opts)
     if path is not None and path.exists():
-        try:
-            with open(path, "rb") as fh:
-                state = pickle.load(fh)
-        except Exception as exc:  # noqa: BLE001
-            raise InputError(f"reflex: checkpoint {path} cannot be read ({exc}); remove it or choose another") from None
-        if not isinstance(state, dict) or state.get("fingerprint") != key:
-            raise InputError(
-                f"reflex: checkpoint {path} belongs to a different optimisation (other problem, settings, "
-                "weights, seed or population); remove it or choose another file"
-            )
-    if state is None:
-        opts = {"bounds": [0.0, 1.0], "popsize": lam, "seed": int(seed) + 1, "verbose": -9,
-                "maxiter": 10**9, "tolx": 1e-8, "tolfun": 1e-9, "CMA_elitist": bool(elitist)}
-        es = cma.CMAEvolutionStrategy(z0, sigma0, opts)
-        state = {"fingerprint": key, "es": es, "generation": 0, "evaluations": 0, "best_x": design.to_x(z0),
-                 "best": None, "history": [], "stop": ""}
-    es = state["es"]
+        state = _load(path, key, n, lam)
+        _replay(es, state, path)
+    else:
+        state = {"fingerprint": key, "generation": 0, "evaluations": 0, "best_x": design.to_x(z0),
+                 "best": None, "history": [], "stop": "", "asked": [], "told": []}
     from paretogait.config import ExecutorSection
     from paretogait.executors import make_executor
 
@@ -195,6 +262,8 @@ def optimize(
             scores = [s for f in futs for s in f.result()]
             fit = [s.fitness for s in scores]
             es.tell(Z, fit[: len(Z)])
+            state["asked"].append(np.asarray(Z, dtype=float))
+            state["told"].append(np.asarray(fit[: len(Z)], dtype=float))
             i = int(np.argmin(fit))
             if state["best"] is None or fit[i] < state["best"].fitness:
                 state["best"], state["best_x"] = scores[i], X[i].copy()
