@@ -10,15 +10,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from paretogait.errors import InputError
-from paretogait.interfaces import Normalization, Problem
 from paretogait_plugins.models.gait2d import Gait2D
 from paretogait_plugins.objectives.metabolic_rate import MetabolicRate
 from paretogait_plugins.objectives.torque_effort import TorqueEffort
 from paretogait_plugins.scalarizations.weighted_sum import WeightedSum
 from paretogait_plugins.solvers.reflex.fitness import FitnessSettings
 from paretogait_plugins.solvers.reflex.optimize import optimize
+
+from paretogait.errors import InputError
+from paretogait.interfaces import Normalization, Problem
 
 W = np.array([0.5, 0.5])
 ROOT = Path(__file__).resolve().parents[2]
@@ -37,9 +37,9 @@ def problem() -> Problem:
     return _problem()
 
 
-def _run(problem: Problem, **kw: object):  # noqa: ANN202
+def _run(problem: Problem, **kw: object):
     s = FitnessSettings(speed=1.3, duration=0.2)
-    args: dict = dict(popsize=4, max_generations=1, seed=3, workers=1)
+    args: dict = {"popsize": 4, "max_generations": 1, "seed": 3, "workers": 1}
     args.update(kw)
     return optimize(problem, W, s, **args)
 
@@ -50,7 +50,7 @@ class _Payload:
     def __init__(self, marker: Path) -> None:
         self.marker = marker
 
-    def __reduce__(self):  # noqa: ANN204
+    def __reduce__(self):
         return (Path.touch, (self.marker,))
 
 
@@ -85,7 +85,7 @@ def test_checkpoint_is_npz_without_objects_and_resumes_exactly(problem: Problem,
         "print(json.dumps({'x': r.x.tolist(), 'g': r.generations, 'e': r.evaluations}))\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
-                         timeout=300)
+                         timeout=300, check=False)
     assert out.returncode == 0, out.stderr
     resumed = json.loads(out.stdout.strip().splitlines()[-1])
     assert resumed["g"] == 2 and resumed["e"] == full.evaluations
