@@ -74,6 +74,7 @@ from __future__ import annotations
 import csv
 import difflib
 import math
+import os
 import re
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
@@ -431,6 +432,17 @@ def load_reference(
     path = Path(path)
     if not path.is_file():
         raise ReferenceError_(f"reference file not found: {path}")
+    try:
+        size = path.stat().st_size
+        if not os.access(path, os.R_OK):
+            raise PermissionError(13, "permission denied")
+    except OSError as exc:
+        raise ReferenceError_(f"reference {path} cannot be read: {exc.strerror or exc}") from None
+    if size > MAX_REFERENCE_BYTES:
+        raise ReferenceError_(
+            f"reference {path}: {size} bytes is larger than a reference file may be (at most "
+            f"{MAX_REFERENCE_BYTES})"
+        )
     if speed is not None and not (isinstance(speed, (int, float)) and math.isfinite(speed)
                                   and speed > 0):
         raise ReferenceError_(f"reference {path}: speed must be a number > 0 (m/s); got {speed!r}")
@@ -475,7 +487,25 @@ def load_reference(
     return Reference(curves, path, None if speed is None else float(speed))
 
 
+#: Largest reference file read (bytes), and longest field of a tidy CSV (characters).
+MAX_REFERENCE_BYTES = 64 * 1024 * 1024
+MAX_FIELD_CHARS = 1000
+
+
 def _load_tidy_csv(
+    path: Path, quantities: Sequence[str] | None, extra_units: Mapping[str, str]
+) -> tuple[dict[str, ReferenceCurve], list[str]]:
+    try:
+        return _read_tidy_csv(path, quantities, extra_units)
+    except UnicodeDecodeError as exc:
+        raise ReferenceError_(
+            f"reference {path}: not UTF-8 text (byte {exc.start} cannot be decoded)"
+        ) from None
+    except csv.Error as exc:
+        raise ReferenceError_(f"reference {path}: not a readable CSV file ({exc})") from None
+
+
+def _read_tidy_csv(
     path: Path, quantities: Sequence[str] | None, extra_units: Mapping[str, str]
 ) -> tuple[dict[str, ReferenceCurve], list[str]]:
     with path.open(newline="", encoding="utf-8-sig") as fh:
@@ -509,6 +539,12 @@ def _load_tidy_csv(
             if len(row) != len(header):
                 raise ReferenceError_(
                     f"reference {path}: line {line} has {len(row)} fields, expected {len(header)}"
+                )
+            longest = max(len(cell) for cell in row)
+            if longest > MAX_FIELD_CHARS:
+                raise ReferenceError_(
+                    f"reference {path}: line {line} has a field of {longest} characters (at most "
+                    f"{MAX_FIELD_CHARS})"
                 )
             q = row[col["quantity"]].strip()
             available[q] = None
