@@ -29,7 +29,8 @@ def assert_user_error(result, *fragments: str) -> None:
 
 
 @pytest.mark.parametrize("cmd", [[], ["plugins"], ["study"], ["plugins", "list"],
-                                 ["study", "run"], ["study", "show"], ["study", "export"]])
+                                 ["study", "run"], ["study", "show"], ["study", "export"],
+                                 ["study", "check"]])
 def test_help_on_every_command(cmd: list[str]) -> None:
     result = invoke(*cmd, "--help")
     assert result.exit_code == 0

@@ -31,19 +31,18 @@ def run(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress output."),
 ) -> None:
     """Run a study: every evaluation is stored in the HDF5 file as soon as it is done."""
+    from paretogait.cli.app import fail, os_error_message
+    from paretogait.errors import ParetogaitError
     from paretogait.runner import Study
 
     created: Path | None = None
     try:
-        with user_errors():
-            study = Study.from_file(study_file, out=out, resume=resume,
-                                    restart_empty=restart_empty)
-            created = None if study.path.exists() else study.path
-            summary = study.run(progress=False if quiet else None)
-    except typer.Exit as exc:
-        if exc.exit_code == 2 and created is not None:
-            _remove_if_empty(created)
-        raise
+        study = Study.from_file(study_file, out=out, resume=resume, restart_empty=restart_empty)
+        created = None if study.path.exists() else study.path
+        summary = study.run(progress=False if quiet else None)
+    except (ParetogaitError, OSError) as exc:
+        message = str(exc) if isinstance(exc, ParetogaitError) else os_error_message(exc)
+        fail(message + (_remove_if_empty(created) if created is not None else ""))
     anchors = (f" + {summary.n_anchors} anchors ({summary.n_new_anchors} new)"
                if summary.n_anchors else "")
     typer.echo(
@@ -55,21 +54,19 @@ def run(
         typer.echo(f"best: evaluation {summary.best_eval_id}, deviation {summary.best_fitness:.4g}")
 
 
-def _remove_if_empty(path: Path) -> None:
+def _remove_if_empty(path: Path) -> str:
     """After a refused run: remove the study file this run created if it holds no
-    completed evaluation (its failures are in the error message), and say so."""
+    completed evaluation (its failures are in the error message); the words to add."""
     from paretogait.errors import ParetogaitError
     from paretogait.storage import remove_empty_study
 
     if not path.exists():
-        return
+        return ""
     try:
         remove_empty_study(path)
     except (ParetogaitError, OSError):
-        typer.echo(f"note: {path} was kept (it holds completed evaluations)", err=True)
-        return
-    typer.echo(f"note: removed {path}, which this run created; it held no completed "
-               f"evaluation", err=True)
+        return f" ({path} is kept: it holds completed evaluations)"
+    return f" (removed {path}, which this run created: it held no completed evaluation)"
 
 
 @app.command("check")
@@ -183,6 +180,8 @@ def export(
             text = read_study_text(study)
             if toml.exists() or toml.is_symlink():
                 raise InputError(f"{toml} already exists; not overwriting it")
+            if not toml.parent.exists():
+                raise InputError(f"--toml {toml}: the folder {toml.parent} does not exist")
             _check_writable_parent(toml, "--toml")
             with toml.open("x", encoding="utf-8") as fh:
                 fh.write(text)
