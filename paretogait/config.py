@@ -250,6 +250,8 @@ def _phrase(err: dict[str, Any]) -> str:
             return words[kind].format(**{k: _num(v) for k, v in ctx.items()})
         except (KeyError, IndexError):
             pass
+    if kind in ("value_error", "assertion_error") and "error" in ctx:
+        return str(ctx["error"])  # a validator's own words, without pydantic's prefix
     return str(err["msg"])
 
 
@@ -274,7 +276,8 @@ def _describe(err: dict[str, Any], model: type[BaseModel] | None = None) -> str:
     if kind == "missing":
         return f"{loc}: required key is missing"
     msg = _phrase(err)
-    if "input" in err and kind not in ("model_type", "dict_type"):
+    if "input" in err and kind not in ("model_type", "dict_type") \
+            and not isinstance(err["input"], dict):
         return f"{loc}: {msg}; got {_got(err['input'])}"
     return f"{loc}: {msg}"
 
@@ -414,9 +417,8 @@ def validate_plugin_params(cls: type, params: dict[str, Any], *, where: str) -> 
             ) from None
         if err["type"] == "missing":
             raise ConfigError(f"{where}.{loc}: required setting of plugin {name!r} is missing") from None
-        raise ConfigError(
-            f"{where}.{loc}: {_phrase(err)}; got {_got(err.get('input'))}{more}"
-        ) from None
+        got = "" if err["type"] == "value_error" else f"; got {_got(err.get('input'))}"
+        raise ConfigError(f"{where}.{loc}: {_phrase(err)}{got}{more}") from None
     return {k: getattr(validated, k) for k in params}
 
 

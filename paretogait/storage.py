@@ -221,8 +221,21 @@ def _open_h5(path: Path, mode: str) -> tuple[Any, bool]:
     if not os.access(path, os.R_OK) or (mode != "r" and not os.access(path, os.W_OK)):
         need = "read" if mode == "r" else "read and written"
         raise StoreError(f"{path} cannot be {need} (permission denied)")
+    # before HDF5 sees it: HDF5 opened for writing (h5py "a", even "r+") writes a new
+    # superblock into a zero-length file, so an empty or non-HDF5 file is refused here
     try:
-        return h5py.File(path, mode), False
+        size = path.stat().st_size
+        signed = size > 0 and _has_hdf5_signature(path)
+    except OSError as exc:
+        raise StoreError(f"{path} cannot be read: {exc.strerror or exc}") from None
+    if size == 0:
+        raise StoreError(f"{path} is not a paretogait study: the file is empty (0 bytes)")
+    if not signed:
+        raise StoreError(
+            f"{path} is not a paretogait study: not a readable HDF5 file (no HDF5 signature)"
+        )
+    try:
+        return h5py.File(path, "r" if mode == "r" else "r+"), False
     except OSError as exc:
         if not _is_lock_error(exc):
             raise _open_error(path, exc) from None
@@ -710,6 +723,8 @@ def _int_attr(path: Path, attrs: Any, name: str, where: str) -> int:
     if isinstance(value, np.ndarray) and value.shape == ():
         value = value[()]
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        if isinstance(value, np.generic):
+            value = value.item()
         raise StoreError(
             f"{path} is not a readable paretogait study: attribute {where}{name} is not an integer "
             f"(got {value!r}); the file was changed by something else than paretogait"

@@ -188,10 +188,13 @@ def check_out_path(out: str | Path) -> Path:
     a file, or one in a folder that cannot be written."""
     path = Path(out)
     if path.is_dir():
-        raise StoreError(f"--out {path} is a folder; give a file name such as {path / 'study.h5'}")
+        raise StoreError(
+            f"the study file path {path} is a folder; give a file name such as "
+            f"{path / 'study.h5'}"
+        )
     if path.exists():
         if not os.access(path, os.R_OK | os.W_OK):
-            raise StoreError(f"--out {path} exists and cannot be read and written")
+            raise StoreError(f"{path} exists and cannot be read and written")
         return path
     parent = Path(os.path.abspath(path)).parent
     existing: Path = parent

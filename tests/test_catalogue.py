@@ -79,7 +79,7 @@ def stored(tmp_path_factory: pytest.TempPathFactory) -> Path:
      "".join(f'\n[[objectives]]\nname = "toy_distance"\nanchor = [0.{i}, 0.5]\n' for i in range(3)),
      ["makes a lattice of", "the limit is 100000"]),
     ([('kind = "serial"', 'kind = "dask"\naddress = "not an address"')], "",
-     ["executor: Value error, 'address' must be a Dask scheduler address"]),
+     ["executor: 'address' must be a Dask scheduler address such as tcp://host:8786; got 'not an address'"]),
     ([('kind = "serial"', 'kind = "dask"\naddress = "tcp://127.0.0.1:1"\nconnect_timeout = inf')],
      "", ["executor.connect_timeout: must be a finite number (not NaN or inf)"]),
 ])
@@ -163,6 +163,15 @@ def test_truncated_file_is_called_truncated(stored: Path, tmp_path: Path, cut: i
     err = refused(invoke("study", "run", quickstart(tmp_path), "--out", bad, "--resume"),
                   "truncated")
     assert bad.read_bytes() == data[:cut]
+
+
+def test_zero_length_file_is_refused_not_recreated(tmp_path: Path) -> None:
+    empty = tmp_path / "e.h5"
+    empty.write_bytes(b"")
+    refused(invoke("study", "show", empty), "the file is empty (0 bytes)")
+    refused(invoke("study", "run", quickstart(tmp_path), "--out", empty, "--resume"),
+            "the file is empty (0 bytes)")
+    assert empty.read_bytes() == b""  # h5py's mode "a" would have made a new HDF5 file here
 
 
 def test_locked_file_is_called_locked(stored: Path, tmp_path: Path) -> None:

@@ -469,7 +469,7 @@ def test_create_constructor_rejection_is_plugin_error(local_module: str) -> None
     ("objectives", "metabolic_rate", {"exponent": float("inf")}, "search.exponent: must be a finite"),
     ("objectives", "cost_of_transport", {"body_mass": -3.0}, "search.body_mass: must be > 0"),
     ("metrics", "rms_sd", {"quantities": []}, "search.quantities: must have at least 1 entries"),
-    ("metrics", "rms_sd", {"quantities": ["a", "a"]}, "search.quantities: Value error, lists a"),
+    ("metrics", "rms_sd", {"quantities": ["a", "a"]}, "search.quantities: lists a name twice"),
     ("models", "toy_point", {"dim": 0}, "search.dim: must be >= 1; got 0"),
     ("models", "toy_point", {"dim": 10**12}, "search.dim: must be <= 1000 (the limit)"),
     ("solvers", "toy_analytic", {"delay": -1.0}, "search.delay: must be >= 0"),
