@@ -372,7 +372,7 @@ def plugin_fields(cls: type) -> dict[str, tuple[Any, Any]]:
     sig = inspect.signature(cls.__init__)
     try:
         hints = typing.get_type_hints(cls.__init__, include_extras=True)
-    except Exception:  # unresolvable annotations: fall back to Any
+    except Exception:  # noqa: BLE001 - unresolvable annotations: fall back to Any
         hints = {}
     fields: dict[str, Any] = {}
     for p in sig.parameters.values():

@@ -8,14 +8,14 @@ bug and keeps its traceback.
 from __future__ import annotations
 
 __all__ = [
-    "ParetogaitError",
     "ConfigError",
+    "InputError",
+    "ParetogaitError",
     "PluginError",
     "PluginNotFoundError",
-    "StoreError",
-    "SchemaVersionError",
     "ReferenceError_",
-    "InputError",
+    "SchemaVersionError",
+    "StoreError",
 ]
 
 
@@ -43,7 +43,7 @@ class SchemaVersionError(StoreError):
     """An HDF5 study was written with another storage schema version."""
 
 
-class ReferenceError_(ParetogaitError):  # noqa: N801 - avoid shadowing builtins.ReferenceError
+class ReferenceError_(ParetogaitError):
     """A reference data file is missing or malformed."""
 
 

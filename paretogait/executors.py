@@ -28,15 +28,15 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, ThreadPoolExecutor
 from contextlib import contextmanager
-from typing import Any, Iterator
+from typing import Any
 
 from paretogait.config import ExecutorSection
 from paretogait.errors import ConfigError
 
-__all__ = ["SerialExecutor", "make_executor", "default_workers", "pool_size"]
+__all__ = ["SerialExecutor", "default_workers", "make_executor", "pool_size"]
 
 
 class SerialExecutor(Executor):
@@ -46,7 +46,7 @@ class SerialExecutor(Executor):
         fut: Future = Future()
         try:
             fut.set_result(fn(*args, **kwargs))
-        except BaseException as exc:  # delivered through the future, as a pool would
+        except BaseException as exc:  # noqa: BLE001 - delivered through the future, as a pool would
             fut.set_exception(exc)
         return fut
 

@@ -33,7 +33,7 @@ from typing import Any
 from paretogait.errors import PluginError, PluginNotFoundError
 from paretogait.interfaces import FAMILIES, Plugin
 
-__all__ = ["PluginEntry", "entries", "get", "available", "refresh", "create", "check_plugin_class"]
+__all__ = ["PluginEntry", "available", "check_plugin_class", "create", "entries", "get", "refresh"]
 
 GROUP_PREFIX = "paretogait."
 _SINGULAR = {
@@ -174,7 +174,7 @@ def _discover(family: str) -> dict[str, PluginEntry]:
             obj = ep.load()
             cls = check_plugin_class(family, ep.name, obj)
             entry.cls = cls
-        except Exception as exc:  # a broken plugin never breaks discovery
+        except Exception as exc:  # noqa: BLE001 - a broken plugin never breaks discovery
             entry.error = f"{type(exc).__name__}: {exc}"
             warnings.warn(
                 f"paretogait plugin {ep.name!r} ({family}, from {dist_name}) failed to load: "

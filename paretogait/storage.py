@@ -46,8 +46,17 @@ from paretogait.interfaces import Normalization
 from paretogait.pareto import non_dominated
 from paretogait.records import Evaluation, SolveResult, Trajectory
 
-__all__ = ["SCHEMA_VERSION", "FORMAT", "StudyStore", "StoredStudy", "open_study", "worker_id",
-           "check_header", "check_integrity", "remove_empty_study"]
+__all__ = [
+    "FORMAT",
+    "SCHEMA_VERSION",
+    "StoredStudy",
+    "StudyStore",
+    "check_header",
+    "check_integrity",
+    "open_study",
+    "remove_empty_study",
+    "worker_id",
+]
 
 SCHEMA_VERSION = 1
 FORMAT = "paretogait-study"

@@ -145,7 +145,7 @@ def test_sigkill_then_resume(tmp_path: Path, case: str) -> None:
     solves_before = len(_solved(log))
 
     result = subprocess.run(cmd + ["--resume", "--quiet"], capture_output=True, text=True,
-                            cwd=tmp_path, timeout=300)
+                            cwd=tmp_path, timeout=300, check=False)
     assert result.returncode == 0, result.stdout + result.stderr
 
     after = open_study(out)

@@ -256,7 +256,7 @@ def twin_point(w: Sequence[float], anchors: Sequence[Sequence[float]], *,
     a = np.asarray(anchors, dtype=float)
     if a.ndim != 2 or len(a) < 1:
         raise InputError(f"anchors must be a list of points; got {anchors!r}")
-    n_obj, dim = a.shape
+    dim = a.shape[1]
     A = ((a[:, None, :] - a[None, :, :]) ** 2).sum(axis=2)
     model = ToyPointModel(dim=dim)
     model.plugin_name = "toy_point"
