@@ -220,6 +220,9 @@ def test_restart_empty(tmp_path: Path) -> None:
     # from the CLI a run whose anchors all fail is refused and leaves no file ...
     refused(invoke("study", "run", failing, "--out", out, "--quiet"), "anchor solve of objective")
     assert not out.exists()
+    nested = tmp_path / "new" / "deeper" / "s.h5"  # ... nor the folders made for it
+    refused(invoke("study", "run", failing, "--out", nested, "--quiet"), "removed")
+    assert not (tmp_path / "new").exists()
     # ... from Python the file stays, with failed anchors only
     with pytest.raises(InputError):
         Study.from_file(failing, out=out).run(progress=False)

@@ -36,13 +36,21 @@ def run(
     from paretogait.runner import Study
 
     created: Path | None = None
+    new_dirs: list[Path] = []
     try:
         study = Study.from_file(study_file, out=out, resume=resume, restart_empty=restart_empty)
-        created = None if study.path.exists() else study.path
+        if not study.path.exists():
+            created = study.path
+            parent = study.path.absolute().parent
+            while not parent.exists():
+                new_dirs.append(parent)
+                parent = parent.parent
         summary = study.run(progress=False if quiet else None)
     except (ParetogaitError, OSError) as exc:
         message = str(exc) if isinstance(exc, ParetogaitError) else os_error_message(exc)
-        fail(message + (_remove_if_empty(created) if created is not None else ""))
+        if created is not None:
+            message += _remove_if_empty(created, new_dirs)
+        fail(message)
     anchors = (f" + {summary.n_anchors} anchors ({summary.n_new_anchors} new)"
                if summary.n_anchors else "")
     typer.echo(
@@ -54,19 +62,26 @@ def run(
         typer.echo(f"best: evaluation {summary.best_eval_id}, deviation {summary.best_fitness:.4g}")
 
 
-def _remove_if_empty(path: Path) -> str:
+def _remove_if_empty(path: Path, new_dirs: list[Path]) -> str:
     """After a refused run: remove the study file this run created if it holds no
-    completed evaluation (its failures are in the error message); the words to add."""
+    completed evaluation (its failures are in the error message), and the folders
+    made for it if they are empty again; the words to add to the error."""
     from paretogait.errors import ParetogaitError
     from paretogait.storage import remove_empty_study
 
-    if not path.exists():
-        return ""
-    try:
-        remove_empty_study(path)
-    except (ParetogaitError, OSError):
-        return f" ({path} is kept: it holds completed evaluations)"
-    return f" (removed {path}, which this run created: it held no completed evaluation)"
+    removed = ""
+    if path.exists():
+        try:
+            remove_empty_study(path)
+        except (ParetogaitError, OSError):
+            return f" ({path} is kept: it holds completed evaluations)"
+        removed = f" (removed {path}, which this run created: it held no completed evaluation)"
+    for folder in new_dirs:  # innermost first
+        try:
+            folder.rmdir()
+        except OSError:
+            break
+    return removed
 
 
 @app.command("check")
