@@ -114,6 +114,8 @@ class StoredStudy:
     #: True when another process held the file open for writing (a running
     #: study) and it was read without HDF5 file locking.
     being_written: bool = False
+    #: The file it was read from (``None`` for a study built in memory).
+    path: Path | None = None
 
     @property
     def n(self) -> int:
@@ -130,6 +132,18 @@ class StoredStudy:
     def rows(self, role: str | None = None) -> np.ndarray:
         roles = self.columns["role"]
         return np.arange(self.n) if role is None else np.flatnonzero(roles == role)
+
+    def to_dataframe(self, *, fit: bool = False) -> Any:
+        """One row per evaluation as a ``pandas.DataFrame`` (:func:`paretogait.analysis.to_dataframe`)."""
+        from paretogait.analysis import to_dataframe
+
+        return to_dataframe(self, fit=fit)
+
+    def cycles(self, eval_id: int, *, tidy: bool = False) -> Any:
+        """The full-cycle curves of one evaluation (:func:`paretogait.analysis.cycles`)."""
+        from paretogait.analysis import cycles
+
+        return cycles(self, eval_id, tidy=tidy)
 
 
 def _decode(arr: Any) -> np.ndarray:
@@ -491,6 +505,7 @@ class StudyStore:
             pareto_objective=np.asarray(p["objective"][:]),
             pareto_deviation=np.asarray(p["deviation"][:]),
             being_written=self.being_written,
+            path=self.path,
         )
 
     def _committed_ids(self) -> set[int]:

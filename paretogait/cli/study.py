@@ -111,14 +111,22 @@ def export(
     study: Path = typer.Argument(..., help="HDF5 study file."),
     csv_dir: Path = typer.Option(None, "--csv", help="Write evaluations.csv and pareto.csv here."),
     toml: Path = typer.Option(None, "--toml", help="Write the stored study file text here."),
+    opensim: Path = typer.Option(None, "--opensim",
+                                 help="Write OpenSim .mot motion and GRF files here."),
+    eval_id: int = typer.Option(None, "--eval", help="Evaluation for --opensim (default: best)."),
+    force: bool = typer.Option(False, "--force", help="Overwrite --opensim files."),
 ) -> None:
-    """Export a study's evaluation table and Pareto front as CSV, or its study file."""
+    """Export a study's evaluation table and Pareto front as CSV, its study file, or OpenSim files."""
     from paretogait.errors import InputError
     from paretogait.storage import StudyStore, read_study_text
 
     with user_errors():
-        if csv_dir is None and toml is None:
-            raise InputError("nothing to export: give --csv DIR and/or --toml FILE")
+        if csv_dir is None and toml is None and opensim is None:
+            raise InputError("nothing to export: give --csv DIR, --toml FILE and/or --opensim DIR")
+        if opensim is not None:
+            from paretogait.cli.report import export_opensim
+
+            export_opensim(study, opensim, eval_id, force)
         if toml is not None:
             text = read_study_text(study)
             if toml.exists():
@@ -160,3 +168,8 @@ def export(
             for e in ids:
                 wr.writerow([front, int(e)])
     typer.echo(f"wrote {path} and {csv_dir / 'pareto.csv'} ({st.n} evaluations)")
+
+
+from paretogait.cli import report as _report  # report, compare: their own module
+
+_report.register(app)

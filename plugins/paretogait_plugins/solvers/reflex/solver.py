@@ -320,6 +320,15 @@ class ReflexSolver(Solver):
         ev = Evaluator(problem, settings, design)
         res = ev.simulate(opt.x)
         solution = {"x": opt.x.copy()}
+        # for the report (paretogait.report): CMA-ES fitness per generation and the
+        # controller's state per limb (columns r, l) on the trajectory's record grid
+        for key in ("best_fitness", "generation_best", "median"):
+            solution[f"cma_{key}"] = np.array([row[key] for row in opt.history], dtype=float)
+        k = max(int(self.record_every), 1)
+        if len(res.time):
+            solution["fsm_time"] = np.asarray(res.time[::k], dtype=float)
+            solution["fsm_state_r"] = np.asarray(res.fsm_state[::k, 0], dtype=float)
+            solution["fsm_state_l"] = np.asarray(res.fsm_state[::k, 1], dtype=float)
         info: dict[str, float] = {"fitness": float(opt.score.fitness), "generations": float(opt.generations),
                                   "evaluations": float(opt.evaluations), "time_reached": float(res.time_reached),
                                   "speed_first_half": float(opt.score.speed_first),
