@@ -389,7 +389,7 @@ def cycles(stored: Any, eval_id: int, *, tidy: bool = False) -> Any:
         },
         coords={"quantity": names, "percent": percent},
         attrs={"study": str(stored.path), "eval_id": int(eval_id),
-               "reference": ctx.reference_note or (str(ctx.reference.path)
+               "reference": ctx.reference_note or (str(ctx.reference.source)
                                                    if ctx.reference is not None else "")},
     )
 
