@@ -17,8 +17,10 @@ def test_quick_start_has_two_one_line_commands() -> None:
     cmds = _quick_start_commands()
     assert len(cmds) == 2
     assert all("\n" not in c for c in cmds)
-    assert "studies/quickstart.toml" in cmds[0] and "pytest" in cmds[1]
-    assert (paths.project_root() / "studies" / "quickstart.toml").is_file()
+    assert "studies/quickstart_gait.toml" in cmds[0] and "study report" in cmds[0]
+    assert "pytest" in cmds[1]
+    assert (paths.project_root() / "studies" / "quickstart_gait.toml").is_file()
+    assert (paths.project_root() / "studies" / "quickstart.toml").is_file()  # the toy example
 
 
 def test_ci_runs_the_readme_test_command() -> None:

@@ -181,6 +181,21 @@ def test_dataframe_and_cycles(toy_with_failure: Path) -> None:
         st.cycles(999)
 
 
+def test_storage_doc_analysis_snippet(toy: Path) -> None:
+    pytest.importorskip("pandas")
+    pytest.importorskip("xarray")
+    import contextlib
+    import io
+
+    doc = (paths.project_root() / "docs" / "storage.md").read_text(encoding="utf-8")
+    section = doc.split('<a id="analysis"></a>', 1)[1].split("<a id=", 1)[0]
+    code = re.findall(r"```python\n(.*?)```", section, flags=re.DOTALL)
+    assert len(code) == 1 and '"out/quickstart.h5"' in code[0]
+    with contextlib.redirect_stdout(io.StringIO()) as printed:
+        exec(code[0].replace('"out/quickstart.h5"', repr(str(toy))), {"__name__": "snippet"})  # noqa: S102 - the doc snippet
+    assert "deviation" in printed.getvalue()
+
+
 def test_compare(toy: Path, toy_no_reference: Path, tmp_path: Path) -> None:
     r = runner.invoke(app, ["study", "compare", str(toy), str(toy_no_reference), "--out",
                             str(tmp_path / "cmp")])
@@ -191,7 +206,7 @@ def test_compare(toy: Path, toy_no_reference: Path, tmp_path: Path) -> None:
     assert r.exit_code == 2 and "at least two" in r.output
 
 
-def _labels_have_units(fig) -> None:  # noqa: ANN001 - a matplotlib Figure
+def _labels_have_units(fig) -> None:  # fig: a matplotlib Figure
     for ax in fig.axes:
         if not ax.get_visible():
             continue
@@ -218,8 +233,10 @@ def test_collocation_report(collocation: Path, tmp_path: Path) -> None:
     for q in figures.ANGLES + figures.FORCES + figures.MOMENTS:
         assert curves[q].mean is not None and curves[q].sd is not None
     assert curves["knee_angle"].unit == "deg" and curves["grf_vertical"].unit == "BW"
-    # the predicted walking gait: a vertical GRF near body weight in stance, knee flexed in swing
-    assert 0.8 < curves["grf_vertical"].predicted.max() < 2.0
+    # a periodic gait: over the cycle each foot carries half the body weight on average
+    # (the two feet together one); the knee flexes in swing
+    c = curves["grf_vertical"]
+    assert np.trapezoid(c.predicted, c.percent) / 100.0 == pytest.approx(0.5, rel=0.1)
     assert curves["knee_angle"].predicted.min() < -30.0
     for fig in (figures.curve_figure(curves, figures.ANGLES, "t"),
                 figures.curve_figure(curves, figures.FORCES, "t"),
@@ -263,7 +280,11 @@ def test_opensim_export_round_trip(collocation: Path, tmp_path: Path) -> None:
         c = back.get(q)
         assert np.allclose(c.percent, curves[q].percent, atol=1e-6)
         assert np.allclose(c.mean, curves[q].predicted, atol=1e-6), q
-    forces = load_reference(grf, quantities=["grf_vertical", "grf_ap"], body_mass=62.0)
+    from paretogait.reference import GRAVITY
+
+    # the stored forces in N, read back in body weights of the model's own weight
+    forces = load_reference(grf, quantities=["grf_vertical", "grf_ap"],
+                            body_mass=ctx.model.weight / GRAVITY)
     for q in ("grf_vertical", "grf_ap"):
         assert np.allclose(forces.get(q).mean, curves[q].predicted, atol=1e-6), q
     r = runner.invoke(app, ["study", "export", str(collocation), "--opensim", str(out)])
