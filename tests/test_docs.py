@@ -137,7 +137,7 @@ def test_gait_reference_example_parses() -> None:
     example, _, gait = _study_blocks()[:3]
     spec = parse_study(example + "\n" + gait)
     assert spec.reference is not None
-    assert spec.reference.path.startswith("{shared_data}/")
+    assert spec.reference.path.startswith("{data}/references/")  # shipped with the project
     labels = [m.label for m in spec.reference.metrics]
     assert labels == ["dev_ja", "dev_grf", "dev_tq"]
     path = spec.resolve(spec.reference.path)
