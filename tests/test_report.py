@@ -207,13 +207,18 @@ def test_compare(toy: Path, toy_no_reference: Path, tmp_path: Path) -> None:
 
 
 def _labels_have_units(fig) -> None:  # fig: a matplotlib Figure
+    """Every axis label ends in ``[unit]``; each figure has x and y labels (a scatter
+    matrix labels its outer row and column only)."""
+    xs, ys = [], []
     for ax in fig.axes:
         if not ax.get_visible():
             continue
         for label in (ax.get_xlabel(), ax.get_ylabel()):
             if label:
                 assert re.search(r"\[[^\]]+\]$", label), f"label without a unit: {label!r}"
-        assert ax.get_xlabel() or ax.get_ylabel()
+        xs.append(ax.get_xlabel())
+        ys.append(ax.get_ylabel())
+    assert any(xs) and any(ys)
 
 
 @pytest.mark.slow
@@ -312,3 +317,58 @@ def test_gif_needs_two_instants(toy: Path) -> None:
 
     ctx = open_context(open_study(toy))
     assert "no MuJoCo view" in animation.can_animate(ctx.model, ctx.trajectory(0))
+
+
+def test_every_figure_labels_its_axes_with_units() -> None:
+    from paretogait.analysis import QuantityCurve
+    from paretogait.report import figures
+
+    p = np.linspace(0, 100, 101)
+    curves = {q: QuantityCurve(q, "deg", p, np.sin(p / 16), np.cos(p / 16), np.full(101, 0.1))
+              for q in figures.ANGLES}
+    rng = np.random.default_rng(0)
+    made = [
+        figures.curve_figure(curves, figures.ANGLES, "t"),
+        figures.activation_figure(p, {"soleus_r": np.abs(np.sin(p / 30))},
+                                  {"soleus_r": ("emg_soleus", np.abs(np.cos(p / 30)))}),
+        figures.scatter_matrix(rng.random((20, 3)), ["a", "b", "c"], rng.random(20) < 0.3, "t"),
+        figures.convergence_figure(np.arange(20), rng.random(20), rng.random((20, 3)),
+                                   ["a", "b", "c"]),
+        figures.fsm_figure(np.linspace(0, 1, 50), {"right": np.arange(50) % 4,
+                                                    "left": (np.arange(50) + 2) % 4},
+                           ["early_stance", "late_stance", "early_swing", "late_swing"]),
+        figures.cma_figure(np.arange(1, 6), {"best so far": np.arange(5.0)[::-1]}),
+        figures.compare_figure([("a", curves), ("b", curves)], figures.ANGLES, "t"),
+    ]
+    import matplotlib.pyplot as plt
+
+    for fig in made:
+        _labels_have_units(fig)
+        # the experimental band is drawn under the predicted curve
+        for ax in fig.axes:
+            bands = [c for c in ax.collections if type(c).__name__ in ("PolyCollection",
+                                                                      "FillBetweenPolyCollection")]
+            lines = [ln for ln in ax.get_lines() if ln.get_color() == "#c0392b"]
+            if bands and lines:
+                assert max(b.get_zorder() for b in bands) < min(ln.get_zorder() for ln in lines)
+        plt.close(fig)
+
+
+def test_reference_units_invert_the_model_maps() -> None:
+    """What the report draws (reference units) is the inverse of what the metrics compare."""
+    from paretogait.analysis import _to_reference_units
+    from paretogait.reference import load_reference, model_curves
+    from paretogait_plugins.models.gait2d import Gait2D
+
+    model = Gait2D(body_mass=62.0, height=1.70)
+    ref = load_reference(paths.data_dir() / "references" / "tidy_falisse2019.csv")
+    maps = model.reference_maps()
+    ref = ref.select([q for q in ref if q in maps])
+    in_model = model_curves(ref, model)
+    assert {"knee_angle", "grf_vertical", "ankle_moment"} <= set(in_model)
+    for q, mc in in_model.items():
+        back = _to_reference_units(mc.mean, maps[q], ref.get(q).unit)
+        assert np.allclose(back, ref.get(q).mean, rtol=1e-12, atol=1e-12), q
+    # and the units really differ in between: knee angle in rad, vertical GRF in N
+    assert np.max(np.abs(in_model["knee_angle"].mean)) < 2.0
+    assert np.max(in_model["grf_vertical"].mean) > 500.0
