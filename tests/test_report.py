@@ -356,9 +356,10 @@ def test_every_figure_labels_its_axes_with_units() -> None:
 
 def test_reference_units_invert_the_model_maps() -> None:
     """What the report draws (reference units) is the inverse of what the metrics compare."""
+    from paretogait_plugins.models.gait2d import Gait2D
+
     from paretogait.analysis import _to_reference_units
     from paretogait.reference import load_reference, model_curves
-    from paretogait_plugins.models.gait2d import Gait2D
 
     model = Gait2D(body_mass=62.0, height=1.70)
     ref = load_reference(paths.data_dir() / "references" / "tidy_falisse2019.csv")
