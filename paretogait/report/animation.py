@@ -102,7 +102,7 @@ def write_gif(model: Any, traj: Any, path: Path, *, instants: int = 51,
     zhi = float(zs.max()) + 0.15
     colours = {"r": "#c0392b", "l": "#2c3e50", "": "#7f8c8d"}
     images = []
-    fig, ax = plt.subplots(figsize=(max(4.0, 2.2 * (xhi - xlo)), 3.4), dpi=80)
+    fig, ax = plt.subplots(figsize=(max(4.0, 2.2 * (xhi - xlo)), 3.4), dpi=100)
     for k, f in enumerate(frames):
         ax.clear()
         ax.axhline(0.0, color="#95a5a6", lw=1)
