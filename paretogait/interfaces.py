@@ -25,7 +25,7 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar, Literal, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -38,6 +38,16 @@ __all__ = [
     "SignalInfo",
     "ReferenceMap",
     "Model",
+    "Variable",
+    "FloatingBase",
+    "Side",
+    "Layout",
+    "MirrorMap",
+    "CasadiView",
+    "ForwardView",
+    "CASADI_FUNCTIONS",
+    "check_casadi_view",
+    "GaitModel",
     "Objective",
     "Scalarization",
     "Normalization",
@@ -162,6 +172,376 @@ class Model(Plugin):
     def reference_maps(self) -> dict[str, ReferenceMap]:
         """Reference quantities the model can be compared with, by quantity name."""
         return {}
+
+
+# ------------------------------------------------------------- model contract
+# What a solver may know about a model.  A solver names no coordinate, body,
+# sensor or muscle: it asks the model's Layout for the role of each one (the
+# floating base, the per-side joints), the mirror map for symmetry, and calls
+# the model's CasADi Functions and forward view by name.  docs/models.md walks
+# through implementing it, with gait2d as the worked example.
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One named channel of the state/control layout.
+
+    ``lower <= value <= upper`` in ``unit`` (SI: m, rad, N, 1) is the
+    model's admissible range (joint limits; a solver may tighten it, never
+    widen it); ``scale`` is the typical magnitude (same unit, > 0) by which
+    solvers divide the variable so that every scaled variable is O(1).
+    """
+
+    name: str
+    unit: str
+    lower: float
+    upper: float
+    scale: float = 1.0
+
+
+@dataclass(frozen=True)
+class FloatingBase:
+    """The coordinates of the root body (planar gait: three of them).
+
+    * ``forward`` (m): translation along the direction of travel; a periodic
+      gait advances it by the distance travelled, every other coordinate is
+      periodic (up to the mirror map).
+    * ``vertical`` (m): height of the root body's origin above the ground.
+    * ``orientation`` (rad): pitch of the root body, positive = posterior
+      tilt (leaning back).
+
+    ``height_range`` (m) and ``orientation_range`` (rad) are model facts: the
+    vertical position and orientation the root can have while the model
+    walks or runs (a solver uses them as bounds).  ``root_body`` is the name
+    of the root body in the forward view (its subtree centre of mass is the
+    model's).
+    """
+
+    forward: str
+    vertical: str
+    orientation: str
+    height_range: tuple[float, float]
+    orientation_range: tuple[float, float]
+    root_body: str
+
+
+@dataclass(frozen=True)
+class Side:
+    """One side (leg and arm) of the model: what a gait controller needs of it.
+
+    * ``name``: the side's label (``"r"``, ``"l"``); the first side of
+      :attr:`Layout.sides` is the reference side of gait events (0 % of a
+      cycle is its heel strike).
+    * ``coordinates``: role -> coordinate.  Roles and their sign (all rad):
+      ``hip`` (flexion positive), ``knee`` (extension positive: 0 straight,
+      flexion negative), ``ankle`` (dorsiflexion positive), ``arm``
+      (shoulder flexion positive); a model declares the roles it has.
+    * ``muscles``: role -> muscle; the role is the muscle's anatomical group
+      (``gluteus_maximus``, ``vasti``...), the vocabulary of reflex
+      controllers (Geyer & Herr 2010).
+    * ``foot``: the body whose origin is this side's ankle, in the forward view.
+    * ``contact``: the name of the signal holding this foot's ground reaction
+      force (N), channels ``(forward, vertical)`` labelled by
+      :attr:`Layout.contact_channels`; foot contact (gait events) is its
+      vertical channel above a solver's threshold.
+    """
+
+    name: str
+    coordinates: Mapping[str, str]
+    muscles: Mapping[str, str]
+    foot: str
+    contact: str
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The state/control layout of a musculoskeletal model, by name.
+
+    State ``x = (q, qdot, a, a_torque)`` and controls ``u = (qddot, e,
+    e_torque)``: ``q``, ``qdot``, ``qddot`` and every joint-torque vector in
+    the order of ``coordinates`` (units rad|m and per second); ``a``, ``e``
+    (1, in [0, 1]) in the order of ``muscles``; ``a_torque``, ``e_torque``
+    (1, in [-1, 1]) in the order of ``torque_actuators``.  ``actuated`` maps
+    each torque actuator to the coordinate it drives; ``joints`` maps the
+    unsided roles (``lumbar``: trunk extension, rad, positive backwards) to
+    coordinates.  ``postures`` holds named reference postures (coordinate ->
+    value; ``mid_stride``: the first side's leg forward), unlisted coordinates 0.
+    ``body_mass`` (kg) and ``gravity`` (m/s^2, > 0) give :attr:`weight` (N).
+    Invariants (checked by :meth:`check`): names unique, every role, base and
+    actuated coordinate in ``coordinates``, ``lower < upper``, ``scale > 0``.
+    """
+
+    coordinates: tuple[Variable, ...]
+    muscles: tuple[str, ...]
+    torque_actuators: tuple[str, ...]
+    actuated: Mapping[str, str]
+    base: FloatingBase
+    sides: tuple[Side, ...]
+    joints: Mapping[str, str]
+    body_mass: float
+    gravity: float
+    contact_channels: tuple[str, str] = ("Fx", "Fy")
+    postures: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
+
+    @property
+    def coordinate_names(self) -> list[str]:
+        return [c.name for c in self.coordinates]
+
+    @property
+    def nq(self) -> int:
+        return len(self.coordinates)
+
+    @property
+    def nm(self) -> int:
+        return len(self.muscles)
+
+    @property
+    def na(self) -> int:
+        return len(self.torque_actuators)
+
+    @property
+    def weight(self) -> float:
+        """Body weight (N): ``body_mass * gravity``."""
+        return float(self.body_mass) * float(self.gravity)
+
+    def index(self, coordinate: str) -> int:
+        """Position of ``coordinate`` in ``q``."""
+        return self.coordinate_names.index(coordinate)
+
+    def side_coordinate(self, side: int, role: str) -> str:
+        """The coordinate of ``role`` on side ``side`` (0: the reference side)."""
+        return self.sides[side].coordinates[role]
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(lower, upper)`` of ``q`` as arrays."""
+        return (np.array([c.lower for c in self.coordinates]), np.array([c.upper for c in self.coordinates]))
+
+    def scales(self) -> np.ndarray:
+        return np.array([c.scale for c in self.coordinates])
+
+    def posture(self, name: str) -> np.ndarray:
+        """The named posture as a ``q`` vector (unlisted coordinates 0)."""
+        if name not in self.postures:
+            raise InputError(f"the model has no posture {name!r}; it has {sorted(self.postures)}")
+        q = np.zeros(self.nq)
+        for c, v in self.postures[name].items():
+            q[self.index(c)] = float(v)
+        return q
+
+    def check(self) -> None:
+        """Raise :class:`ValueError` when an invariant of the layout does not hold."""
+        names = self.coordinate_names
+        for what, seq in (("coordinate", names), ("muscle", self.muscles),
+                          ("torque actuator", self.torque_actuators)):
+            if len(set(seq)) != len(seq):
+                raise ValueError(f"layout: duplicate {what} names")
+        refs = [self.base.forward, self.base.vertical, self.base.orientation, *self.joints.values(),
+                *self.actuated.values()]
+        refs += [c for s in self.sides for c in s.coordinates.values()]
+        for p in self.postures.values():
+            refs += list(p)
+        bad = sorted(set(refs) - set(names))
+        if bad:
+            raise ValueError(f"layout: unknown coordinates {bad}")
+        bad = sorted({m for s in self.sides for m in s.muscles.values()} - set(self.muscles))
+        if bad:
+            raise ValueError(f"layout: unknown muscles {bad}")
+        if set(self.actuated) != set(self.torque_actuators):
+            raise ValueError("layout: 'actuated' must map every torque actuator")
+        for c in self.coordinates:
+            if not (c.lower < c.upper and c.scale > 0):
+                raise ValueError(f"layout: coordinate {c.name!r} needs lower < upper and scale > 0")
+        if not (self.body_mass > 0 and self.gravity > 0):
+            raise ValueError("layout: body_mass and gravity must be > 0")
+
+
+@runtime_checkable
+class MirrorMap(Protocol):
+    """Left/right mirror of states, controls and signals.
+
+    ``apply(signal, x)`` mirrors the channels (axis 0) of a value of the
+    named signal (NumPy or CasADi); ``matrix(signal)`` is the signed
+    permutation ``P`` with ``mirror(x) = P @ x``, an involution (``P @ P =
+    I``); ``perm_sign(signal)`` its ``(perm, sign)`` with ``mirror(x)[i] =
+    sign[i] * x[perm[i]]`` (``KeyError`` for a signal without channel
+    mirror, e.g. a per-foot signal); ``swap_name`` maps a per-side signal
+    name to the other side's (``grf_r`` <-> ``grf_l``), others to themselves.
+    ``matrix("q")``, ``matrix("a")`` and ``matrix("a_torque")`` exist for
+    every model.
+    """
+
+    def apply(self, signal: str, x: Any) -> Any: ...
+
+    def matrix(self, signal: str) -> np.ndarray: ...
+
+    def perm_sign(self, signal: str) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def swap_name(self, signal: str) -> str: ...
+
+
+#: The CasADi Functions every model with the ``casadi`` capability provides,
+#: with their named inputs and outputs (a model may add outputs and
+#: Functions).  ``ns``: contact points.  Solvers call them by name only:
+#: ``view.functions["contact"](q=q, qdot=qdot)["depth"]``.
+#:
+#: * ``kinematics``: ``q`` -> ``com`` (m, whole-body centre of mass [forward,
+#:   vertical]), ``clearance`` (m, ns: height of each contact surface above the
+#:   ground, negative when penetrating).
+#: * ``contact``: ``q, qdot`` -> ``tau_contact`` (generalized contact forces),
+#:   ``depth`` (m, ns, penetration), and one output per side named as the
+#:   side's ``contact`` signal (N, 2: forward, vertical).
+#: * ``joint_torques``: ``q, qdot, a, a_torque`` -> ``tau`` (net joint torques).
+#: * ``mass_matrix``: ``q`` -> ``M``;  ``bias_forces``: ``q, qdot`` -> ``bias``
+#:   (``M qddot + bias`` are the inverse dynamics without contact).
+#: * ``dynamics_residual``: ``q, qdot, qddot, a, a_torque`` -> ``residual``
+#:   (N m|N, nq; 0 where the motion is dynamically consistent, contact included).
+#: * ``activation_dynamics``: ``e, a`` -> ``adot`` (1/s);
+#:   ``torque_activation_dynamics``: ``e_torque, a_torque`` -> ``a_torque_dot``.
+#: * ``muscle_forces``: ``q, qdot, a`` -> ``F`` (N), ``lMtilde`` (1).
+#: * ``signals``: ``q, qdot, qddot, a, e, a_torque, e_torque`` -> every signal
+#:   of ``model.signals()``, by name.
+CASADI_FUNCTIONS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "kinematics": (("q",), ("com", "clearance")),
+    "contact": (("q", "qdot"), ("tau_contact", "depth")),
+    "joint_torques": (("q", "qdot", "a", "a_torque"), ("tau",)),
+    "mass_matrix": (("q",), ("M",)),
+    "bias_forces": (("q", "qdot"), ("bias",)),
+    "dynamics_residual": (("q", "qdot", "qddot", "a", "a_torque"), ("residual",)),
+    "activation_dynamics": (("e", "a"), ("adot",)),
+    "torque_activation_dynamics": (("e_torque", "a_torque"), ("a_torque_dot",)),
+    "muscle_forces": (("q", "qdot", "a"), ("F", "lMtilde")),
+    "signals": (("q", "qdot", "qddot", "a", "e", "a_torque", "e_torque"), ()),
+}
+
+
+@runtime_checkable
+class CasadiView(Protocol):
+    """A model's equations as ``casadi.Function`` objects with named inputs and outputs.
+
+    ``functions`` maps the names of :data:`CASADI_FUNCTIONS` (at least) to
+    Functions that evaluate on numbers and on SX/MX symbols alike;
+    ``signal_names`` lists the outputs of ``functions["signals"]`` in order.
+    """
+
+    functions: Mapping[str, Any]
+    signal_names: Sequence[str]
+
+
+def check_casadi_view(view: Any, layout: Layout) -> None:
+    """Raise :class:`ValueError` when ``view`` lacks a Function, input or output of the contract."""
+    fns = getattr(view, "functions", None)
+    if not isinstance(fns, Mapping):
+        raise ValueError("casadi view: no 'functions' mapping")
+    need = {k: (i, o) for k, (i, o) in CASADI_FUNCTIONS.items()}
+    need["contact"] = (need["contact"][0], need["contact"][1] + tuple(s.contact for s in layout.sides))
+    for name, (ins, outs) in need.items():
+        f = fns.get(name)
+        if f is None:
+            raise ValueError(f"casadi view: missing Function {name!r}")
+        if tuple(f.name_in()) != ins:
+            raise ValueError(f"casadi view: {name!r} inputs are {f.name_in()}, expected {list(ins)}")
+        missing = sorted(set(outs) - set(f.name_out()))
+        if missing:
+            raise ValueError(f"casadi view: {name!r} lacks outputs {missing}")
+    sizes = {"q": layout.nq, "qdot": layout.nq, "qddot": layout.nq, "a": layout.nm, "e": layout.nm,
+             "a_torque": layout.na, "e_torque": layout.na}
+    f = fns["signals"]
+    for i, n in enumerate(f.name_in()):
+        if f.size_in(i) != (sizes[n], 1) and not (sizes[n] == 0 and f.numel_in(i) == 0):
+            raise ValueError(f"casadi view: input {n!r} of 'signals' has size {f.size_in(i)}, expected {sizes[n]}")
+    if list(f.name_out()) != list(view.signal_names):
+        raise ValueError("casadi view: 'signal_names' differs from the outputs of 'signals'")
+
+
+@runtime_checkable
+class ForwardView(Protocol):
+    """A model for forward simulation: a MuJoCo model plus a compiled step of the model's own forces.
+
+    * ``model``: the ``mujoco.MjModel``; its time step is the simulation's.
+    * ``qpos_address`` / ``qvel_address``: int arrays (length nq), where each
+      coordinate of the layout sits in ``qpos`` / ``qvel`` (-1 when the view
+      welds the coordinate).
+    * ``foot_bodies``: MuJoCo body ids of each side's foot (layout order);
+      ``root_body``: the root body id (its ``subtree_com`` is the model's COM).
+    * ``contact_sensors``: ``sensordata`` address of each side's net foot
+      contact force (3 values, world frame, the force the foot exerts; the
+      GRF is minus it); ``contact_geom_side``: int array over geoms, the side
+      index of each contact geom, -1 for the others.
+    * ``compiled_forces()``: an object whose ``arrays`` the compiled loop
+      passes to the model's compiled force kernel (muscle and passive joint
+      torques ``tau_applied`` (nq), muscle forces ``F`` (N), normalised fibre
+      lengths), equal to the CasADi view's ``muscle_forces`` /
+      ``joint_torques`` (``tau`` without actuators) at any state;
+    * ``applied_forces(qpos, qvel, a)``: the same forces, ``(qfrc in MuJoCo
+      dof order, F)``, for the readable (non-compiled) loop;
+      ``simulator()``: a stepper with ``reset(q, qdot, a, a_torque)``,
+      ``step(e, e_torque)``, ``data`` and ``a`` (activations).
+    * ``q_to_qpos``, ``qpos_to_q``, ``qdot_to_qvel``, ``qvel_to_qdot``: maps
+      between the layout's order and MuJoCo's.
+    """
+
+    model: Any
+    qpos_address: np.ndarray
+    qvel_address: np.ndarray
+    foot_bodies: np.ndarray
+    root_body: int
+    contact_sensors: np.ndarray
+    contact_geom_side: np.ndarray
+
+    def compiled_forces(self) -> Any: ...
+
+    def applied_forces(self, qpos: np.ndarray, qvel: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def simulator(self) -> Any: ...
+
+    def q_to_qpos(self, q: np.ndarray) -> np.ndarray: ...
+
+    def qpos_to_q(self, qpos: np.ndarray) -> np.ndarray: ...
+
+    def qdot_to_qvel(self, qdot: np.ndarray) -> np.ndarray: ...
+
+    def qvel_to_qdot(self, qvel: np.ndarray) -> np.ndarray: ...
+
+
+class GaitModel(Model):
+    """A musculoskeletal gait model: the contract the collocation and reflex solvers use.
+
+    Implement ``_layout()`` (a :class:`Layout`, cached by :meth:`layout`),
+    ``mirror`` (a :class:`MirrorMap`), ``casadi_view()`` (a
+    :class:`CasadiView`, capability ``"casadi"``) and, for forward
+    simulation, ``forward_view(timestep=None)`` (a :class:`ForwardView`,
+    capability ``"mujoco"``; another ``timestep`` (s) returns a private view,
+    the cached one is never modified).  Besides the layout's signals, the
+    model's ``signals()`` must provide ``q``, ``qdot``, ``a``, ``e``,
+    ``a_torque``, ``e_torque``, ``F_muscle``, ``lMtilde``, ``tau``, ``com``
+    and each side's contact signal.
+    """
+
+    def layout(self) -> Layout:
+        """The :class:`Layout` (built once, cached)."""
+        if getattr(self, "layout_", None) is None:
+            lay = self._layout()
+            lay.check()
+            self.layout_ = lay
+        return self.layout_
+
+    @abstractmethod
+    def _layout(self) -> Layout: ...
+
+    @property
+    @abstractmethod
+    def mirror(self) -> MirrorMap: ...
+
+    @abstractmethod
+    def casadi_view(self) -> CasadiView: ...
+
+    def forward_view(self, *, timestep: float | None = None) -> ForwardView:
+        raise NotImplementedError(f"model {self.plugin_name!r} has no forward view")
+
+    @property
+    def weight(self) -> float:
+        """Body weight (N)."""
+        return self.layout().weight
 
 
 # ----------------------------------------------------------------- objectives

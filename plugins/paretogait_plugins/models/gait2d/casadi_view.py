@@ -22,7 +22,8 @@ torque_activation_dynamics(e_torque, a_torque)`` the state is
 
 Functions (inputs -> outputs):
 
-``kinematics(q) -> (com[2], sphere_pos[2 x ns], body_origin[2 x nb], body_angle[nb])``
+``kinematics(q) -> (com[2], clearance[ns], sphere_pos[2 x ns], body_origin[2 x nb], body_angle[nb])``
+    ``clearance``: height of each sphere's lowest point above the ground.
 ``inverse_dynamics(q, qdot, qddot, f_sphere) -> (tau_id[nq])``
     generalized forces needed for the motion given external sphere forces
     (applied at the contact points); ``f_sphere = 0`` gives the skeleton's
@@ -98,6 +99,7 @@ class CasadiView:
         self.na = len(self.torque_actuator_names)
         self.ns = len(self.sphere_names)
         self.info = info
+        self.signal_names: list[str] = list(info["signal_names"])
         for name, f in functions.items():
             setattr(self, name, f)
 
@@ -132,12 +134,13 @@ def build_casadi_view(params: Parameters) -> CasadiView:
     sphere_pos = ca.horzcat(*[kin.point(s.body, ca.DM(s.pos)) for s in P.spheres])
     origins = ca.horzcat(*[kin.origin[b.name] for b in P.bodies])
     angles = ca.vertcat(*[kin.theta[b.name] for b in P.bodies])
+    clearance = sphere_pos[1, :].T - ca.DM([s.radius for s in P.spheres])
     F["kinematics"] = ca.Function(
         "kinematics",
         [q],
-        [kin.whole_body_com(), sphere_pos, origins, angles],
+        [kin.whole_body_com(), clearance, sphere_pos, origins, angles],
         ["q"],
-        ["com", "sphere_pos", "body_origin", "body_angle"],
+        ["com", "clearance", "sphere_pos", "body_origin", "body_angle"],
     )
 
     # --------------------------------------------------------------- contact
@@ -308,7 +311,7 @@ def build_casadi_view(params: Parameters) -> CasadiView:
     )
 
     # --------------------------------------------------------------- all signals
-    arm_idx = [j for j, act in enumerate(P.torque_actuators) if act.coordinate.startswith("arm_flex")]
+    arm_idx = [j for j, act in enumerate(P.torque_actuators) if P.canonical(act.coordinate).startswith("arm_flex")]
     sig = {
         "q": q,
         "qdot": qdot,

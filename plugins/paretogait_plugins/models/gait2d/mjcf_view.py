@@ -98,17 +98,14 @@ def build_mjcf(params: Parameters, *, locked: dict[str, float] | None = None) ->
 
     def emit(b: Any, depth: int) -> None:
         ind = "  " * depth
-        attrs = f'name="{b.name}" pos="{_vec3(b.joint_pos, _LATERAL.get(b.name, 0.0))}"'
+        attrs = f'name="{b.name}" pos="{_vec3(b.joint_pos, _LATERAL.get(P.canonical(b.name), 0.0))}"'
         if b.coordinate is not None and b.coordinate in locked:
             th = float(locked[b.coordinate])
             attrs += f' quat="{_f(math.cos(th / 2))} 0 {_f(-math.sin(th / 2))} 0"'
         out(f"{ind}<body {attrs}>")
         if b.parent is None:
-            for c, kind, axis in (
-                ("pelvis_tx", "slide", "1 0 0"),
-                ("pelvis_ty", "slide", "0 0 1"),
-                ("pelvis_tilt", "hinge", "0 -1 0"),
-            ):
+            fwd, vert, orient = P.base_coordinates
+            for c, kind, axis in ((fwd, "slide", "1 0 0"), (vert, "slide", "0 0 1"), (orient, "hinge", "0 -1 0")):
                 if c in locked:
                     raise ValueError("the pelvis coordinates cannot be locked")
                 rng = ""
@@ -158,7 +155,7 @@ def build_mjcf(params: Parameters, *, locked: dict[str, float] | None = None) ->
         out("  </actuator>")
     # Net contact force on each foot (MuJoCo's contact sensor): what the
     # compiled forward simulation reads as the foot's GRF.
-    feet = [b.name for b in P.bodies if b.name.startswith("foot_")]
+    feet = list(dict.fromkeys(P.feet().values()))
     if feet:
         out("  <sensor>")
         for f in feet:
@@ -194,6 +191,22 @@ class MujocoView:
         self.sphere_geoms = {s.name: m.geom(s.name).id for s in params.spheres}
         self.sphere_side = {m.geom(s.name).id: s.side for s in params.spheres}
         self.actuator_names = [m.actuator(i).name for i in range(m.nu)]
+        # ---- the forward-view contract (paretogait.interfaces.ForwardView), in layout order
+        nq_all = len(params.coordinates)
+        self.qpos_address = np.full(nq_all, -1, dtype=np.int64)
+        self.qvel_address = np.full(nq_all, -1, dtype=np.int64)
+        self.qpos_address[self._ours] = self.qpos_index
+        self.qvel_address[self._ours] = self.dof_index
+        feet = params.feet()
+        self.sides = [s for s in ("r", "l") if s in feet]
+        self.foot_bodies = np.array([m.body(feet[s]).id for s in self.sides], dtype=np.int64)
+        self.root_body = int(m.body(params.root.name).id)
+        self.contact_sensors = np.array(
+            [m.sensor_adr[m.sensor(f"grf_{feet[s]}").id] for s in self.sides], dtype=np.int64
+        )
+        self.contact_geom_side = np.full(m.ngeom, -1, dtype=np.int64)
+        for gid, side in self.sphere_side.items():
+            self.contact_geom_side[gid] = self.sides.index(side)
         self._locked_q = np.zeros(len(params.coordinates))
         for c, v in self.locked.items():
             self._locked_q[params.coordinate_index(c)] = v
@@ -281,6 +294,12 @@ class MujocoView:
                 (per_sphere[s.name] for s in self.params.spheres if s.side == side), np.zeros(2)
             )
         return out
+
+    def compiled_forces(self) -> Any:
+        """The compiled force step (:class:`~.compiled.CompiledForces`; ``arrays`` feed its kernel)."""
+        from .compiled import CompiledForces
+
+        return CompiledForces(self.params)
 
     def simulator(self) -> Simulator:
         return Simulator(self)

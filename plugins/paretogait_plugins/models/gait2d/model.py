@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 from paretogait.errors import InputError
-from paretogait.interfaces import Model, ReferenceMap, SignalInfo
+from paretogait.interfaces import FloatingBase, GaitModel, Layout, ReferenceMap, SignalInfo, Side, Variable
 
 from .mirror import Mirror
 from .parameters import (
@@ -28,7 +28,7 @@ def default_parameter_file() -> Path:
     return models_dir() / "gait2d" / "parameters.toml"
 
 
-class Gait2D(Model):
+class Gait2D(GaitModel):
     """Planar musculoskeletal gait model (12 DOF, 18 muscles, 3 torque actuators).
 
     Settings (keyword-only):
@@ -39,6 +39,10 @@ class Gait2D(Model):
       ``body_mass**(2/3)`` (see ``data/models/gait2d/README.md``).
     * ``parameter_file``: a TOML file in the format of
       ``data/models/gait2d/parameters.toml``; ``None`` uses that file.
+    * ``name_prefix``: a prefix put before every coordinate, body, contact
+      sphere, muscle and torque-actuator name (``""``: the parameter file's
+      names).  The physics is unchanged; the contract tests use it to show
+      that the solvers depend on no gait2d name.
 
     Views (built lazily, cached): :meth:`casadi_view` (``casadi.Function``
     objects for collocation) and :meth:`mujoco_view` (MJCF, ``MjModel`` and
@@ -65,10 +69,12 @@ class Gait2D(Model):
         body_mass: float = 75.0,
         height: float = 1.75,
         parameter_file: str | None = None,
+        name_prefix: str = "",
     ) -> None:
         self.body_mass = body_mass
         self.height = height
         self.parameter_file = parameter_file
+        self.name_prefix = name_prefix
 
     # ------------------------------------------------------------ parameters
     def parameter_path(self) -> Path:
@@ -77,7 +83,9 @@ class Gait2D(Model):
     def parameters(self) -> Parameters:
         """The scaled parameters (cached)."""
         if getattr(self, "params_", None) is None:
-            self.params_ = load_parameters(self.parameter_path(), body_mass=self.body_mass, height=self.height)
+            self.params_ = load_parameters(
+                self.parameter_path(), body_mass=self.body_mass, height=self.height, prefix=self.name_prefix
+            )
         return self.params_
 
     def _raw(self) -> dict[str, Any]:
@@ -86,17 +94,20 @@ class Gait2D(Model):
         return self.raw_
 
     # ------------------------------------------------------------ names
+    def _name(self, canonical: str) -> str:
+        return f"{self.name_prefix}{canonical}"
+
     def coordinate_names(self) -> list[str]:
-        return list(COORDINATES)
+        return [self._name(c) for c in COORDINATES]
 
     def muscle_names(self) -> list[str]:
-        return muscle_names_from(self._raw())
+        return [self._name(m) for m in muscle_names_from(self._raw())]
 
     def torque_actuator_names(self) -> list[str]:
-        return torque_actuator_names_from(self._raw())
+        return [self._name(a) for a in torque_actuator_names_from(self._raw())]
 
     def arm_actuator_names(self) -> list[str]:
-        return [n for n in self.torque_actuator_names() if n.startswith("arm_")]
+        return [self._name(n) for n in torque_actuator_names_from(self._raw()) if n.startswith("arm_")]
 
     @property
     def mirror(self) -> Mirror:
@@ -114,6 +125,63 @@ class Gait2D(Model):
     def bounds(self) -> dict[str, tuple[float, float]]:
         """Coordinate bounds (rad or m), by coordinate name."""
         return dict(self.parameters().ranges)
+
+    # ------------------------------------------------------------ contract
+    def _layout(self) -> Layout:
+        """The model contract's :class:`~paretogait.interfaces.Layout` (see ``[gait]`` in the parameter file)."""
+        P = self.parameters()
+        gait = self._raw().get("gait", {})
+        n = P.name
+        fwd, vert, orient = P.base_coordinates
+        units = {fwd: "m", vert: "m"}
+        coords = tuple(
+            Variable(c, units.get(c, "rad"), *P.ranges[c], 1.0) for c in P.coordinates
+        )
+        try:
+            base = FloatingBase(
+                fwd, vert, orient, tuple(float(v) for v in gait["pelvis_height_range"]),
+                tuple(float(v) for v in gait["pelvis_tilt_range"]), P.root.name,
+            )
+        except KeyError as exc:
+            raise InputError(f"gait2d parameter file {str(self.parameter_path())!r} lacks the entry gait.{exc.args[0]}") from None
+        roles = {"hip": "hip_flexion", "knee": "knee_angle", "ankle": "ankle_angle", "arm": "arm_flex"}
+        feet = P.feet()
+        sides = tuple(
+            Side(
+                side,
+                {role: n(f"{c}_{side}") for role, c in roles.items()},
+                {P.canonical(m.name)[:-2]: m.name for m in P.muscles if m.side == side},
+                feet[side],
+                f"grf_{side}",
+            )
+            for side in ("r", "l")
+        )
+        postures = {k: {n(c): float(v) for c, v in p.items()} for k, p in gait.get("postures", {}).items()}
+        return Layout(
+            coordinates=coords,
+            muscles=tuple(m.name for m in P.muscles),
+            torque_actuators=tuple(a.name for a in P.torque_actuators),
+            actuated={a.name: a.coordinate for a in P.torque_actuators},
+            base=base,
+            sides=sides,
+            joints={"lumbar": n("lumbar_extension")},
+            body_mass=float(self.body_mass),
+            gravity=float(P.gravity),
+            contact_channels=("Fx", "Fy"),
+            postures=postures,
+        )
+
+    def forward_view(self, *, timestep: float | None = None) -> Any:
+        """The contract's forward view: the :class:`~.mjcf_view.MujocoView` (cached) or, for another
+        ``timestep`` (s), a private one with that time step."""
+        base = self.mujoco_view()
+        if timestep is None or math.isclose(timestep, base.model.opt.timestep, rel_tol=0, abs_tol=1e-12):
+            return base
+        from .mjcf_view import MujocoView
+
+        view = MujocoView(self.parameters(), self.casadi_view())
+        view.model.opt.timestep = float(timestep)
+        return view
 
     # ------------------------------------------------------------ views
     def casadi_view(self) -> Any:
@@ -146,7 +214,7 @@ class Gait2D(Model):
     # ------------------------------------------------------------ signals
     def _signals(self) -> dict[str, SignalInfo]:
         q = tuple(self.coordinate_names())
-        qu = ["m" if c in ("pelvis_tx", "pelvis_ty") else "rad" for c in q]
+        qu = ["m" if c in q[:2] else "rad" for c in q]  # the pelvis translations come first
         mus = tuple(self.muscle_names())
         act = tuple(self.torque_actuator_names())
         arms = tuple(self.arm_actuator_names())
@@ -183,17 +251,18 @@ class Gait2D(Model):
         bw = self.weight
         m = float(self.body_mass)
         R = ReferenceMap
+        n = self._name
         maps = [
-            R("hip_flexion", "q", "hip_flexion_r", "deg", deg),
-            R("knee_angle", "q", "knee_angle_r", "deg", deg),
-            R("ankle_angle", "q", "ankle_angle_r", "deg", deg),
-            R("pelvis_tilt", "q", "pelvis_tilt", "deg", deg),
-            R("lumbar_extension", "q", "lumbar_extension", "deg", deg),
+            R("hip_flexion", "q", n("hip_flexion_r"), "deg", deg),
+            R("knee_angle", "q", n("knee_angle_r"), "deg", deg),
+            R("ankle_angle", "q", n("ankle_angle_r"), "deg", deg),
+            R("pelvis_tilt", "q", n("pelvis_tilt"), "deg", deg),
+            R("lumbar_extension", "q", n("lumbar_extension"), "deg", deg),
             R("grf_vertical", "grf_r", "Fy", "BW", bw),
             R("grf_ap", "grf_r", "Fx", "BW", bw),
-            R("hip_moment", "tau", "hip_flexion_r", "N*m/kg", m),
-            R("knee_moment", "tau", "knee_angle_r", "N*m/kg", m),
-            R("ankle_moment", "tau", "ankle_angle_r", "N*m/kg", m),
+            R("hip_moment", "tau", n("hip_flexion_r"), "N*m/kg", m),
+            R("knee_moment", "tau", n("knee_angle_r"), "N*m/kg", m),
+            R("ankle_moment", "tau", n("ankle_angle_r"), "N*m/kg", m),
         ]
         return {r.quantity: r for r in maps}
 

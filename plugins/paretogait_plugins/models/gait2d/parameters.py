@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -41,6 +41,7 @@ __all__ = [
     "Parameters",
     "load_parameters",
     "read_toml",
+    "with_prefix",
     "COORDINATES",
     "SIDES",
 ]
@@ -159,6 +160,31 @@ class Parameters:
     scales: dict[str, float]
     source: str = ""
     raw: dict[str, Any] = field(default_factory=dict, repr=False)
+    #: Prefix of every coordinate, body, sphere, muscle and actuator name
+    #: (``Gait2D(name_prefix=...)``; "" for the parameter file's names).
+    prefix: str = ""
+
+    # ------------------------------------------------------------ names
+    def name(self, canonical: str) -> str:
+        """The name of the parameter file's ``canonical`` coordinate/body/muscle in this model."""
+        return self.prefix + canonical
+
+    def canonical(self, name: str) -> str:
+        """Inverse of :meth:`name`."""
+        return name[len(self.prefix):] if self.prefix and name.startswith(self.prefix) else name
+
+    @property
+    def base_coordinates(self) -> tuple[str, str, str]:
+        """(forward, vertical, orientation) coordinates of the floating pelvis."""
+        return self.coordinates[0], self.coordinates[1], self.coordinates[2]
+
+    @property
+    def root(self) -> Body:
+        return next(b for b in self.bodies if b.parent is None)
+
+    def feet(self) -> dict[str, str]:
+        """Side -> the body carrying that side's contact spheres."""
+        return {s.side: s.body for s in self.spheres}
 
     # ------------------------------------------------------------ look-ups
     def body(self, name: str) -> Body:
@@ -220,14 +246,14 @@ def torque_actuator_names_from(raw: dict[str, Any]) -> list[str]:
     return names
 
 
-def load_parameters(path: str | Path, *, body_mass: float, height: float) -> Parameters:
-    """Read the parameter file at ``path`` and scale it to the subject."""
+def load_parameters(path: str | Path, *, body_mass: float, height: float, prefix: str = "") -> Parameters:
+    """Read the parameter file at ``path`` and scale it to the subject (names with ``prefix``)."""
     for what, value in (("body_mass", body_mass), ("height", height)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
             raise InputError(f"The {what!r} parameter of gait2d must be > 0; got {value!r}")
     raw = read_toml(path)
     try:
-        return _build(raw, float(body_mass), float(height), str(path))
+        return with_prefix(_build(raw, float(body_mass), float(height), str(path)), prefix)
     except KeyError as exc:
         raise InputError(f"gait2d parameter file {str(path)!r} lacks the entry {exc}") from None
 
@@ -501,4 +527,39 @@ def _build(raw: dict[str, Any], M: float, H: float, source: str) -> Parameters:
         scales=scales,
         source=source,
         raw=raw,
+    )
+
+
+def with_prefix(P: Parameters, prefix: str) -> Parameters:
+    """``P`` with ``prefix`` before every coordinate, body, sphere, muscle and actuator name.
+
+    The physics is unchanged (a renamed model is the same model): this is
+    what the contract tests use to show that no solver depends on gait2d's names.
+    """
+    if not prefix:
+        return P
+
+    def n(name: str | None) -> str | None:
+        return None if name is None else prefix + name
+
+    def point(p: PathPoint) -> PathPoint:
+        return replace(p, body=n(p.body), coordinate=n(p.coordinate))
+
+    muscles = tuple(
+        replace(
+            m, name=n(m.name), path=tuple(point(p) for p in m.path),
+            conditional=None if m.conditional is None else (m.conditional[0], n(m.conditional[1]), *m.conditional[2:]),
+        )
+        for m in P.muscles
+    )
+    return replace(
+        P,
+        coordinates=tuple(n(c) for c in P.coordinates),
+        bodies=tuple(replace(b, name=n(b.name), parent=n(b.parent), coordinate=n(b.coordinate)) for b in P.bodies),
+        spheres=tuple(replace(s, name=n(s.name), body=n(s.body)) for s in P.spheres),
+        muscles=muscles,
+        torque_actuators=tuple(replace(a, name=n(a.name), coordinate=n(a.coordinate)) for a in P.torque_actuators),
+        ranges={n(k): v for k, v in P.ranges.items()},
+        passive={n(k): v for k, v in P.passive.items()},
+        prefix=prefix,
     )

@@ -87,8 +87,9 @@ class Kinematics:
         for b in params.bodies:
             if b.parent is None:
                 if floating:
-                    self.origin[b.name] = ca.vertcat(q[idx["pelvis_tx"]], q[idx["pelvis_ty"]])
-                    self.theta[b.name] = q[idx["pelvis_tilt"]]
+                    fwd, vert, orient = params.base_coordinates
+                    self.origin[b.name] = ca.vertcat(q[idx[fwd]], q[idx[vert]])
+                    self.theta[b.name] = q[idx[orient]]
                 else:
                     self.origin[b.name] = ca.SX.zeros(2)
                     self.theta[b.name] = ca.SX(0)
