@@ -107,18 +107,16 @@ class Collocation(Solver):
 
     def _bounds(self, model: Any) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray],
                                            np.ndarray, np.ndarray]:
-        view = model.casadi_view()
-        names = view.coordinate_names
-        nq, nm, na = view.nq, view.nm, view.na
-        rng = model.bounds()
-        ql = np.array([rng[n][0] for n in names])
-        qu = np.array([rng[n][1] for n in names])
+        lay = model.layout()
+        nq, nm, na = lay.nq, lay.nm, lay.na
+        ql, qu = lay.bounds()
         v = float(self.speed)
         T_max = self.duration_bounds()[1]
-        itx, ity, itilt = (names.index(n) for n in ("pelvis_tx", "pelvis_ty", "pelvis_tilt"))
+        base = lay.base
+        itx, ity, itilt = (lay.index(n) for n in (base.forward, base.vertical, base.orientation))
         ql[itx], qu[itx] = -0.5, v * T_max + 0.5
-        ql[ity], qu[ity] = 0.5, 1.3
-        ql[itilt], qu[itilt] = -math.radians(30), math.radians(30)
+        ql[ity], qu[ity] = base.height_range
+        ql[itilt], qu[itilt] = base.orientation_range
         vl, vu = np.full(nq, -20.0), np.full(nq, 20.0)
         vl[itx], vu[itx] = 0.0, 3.0 * v + 1.0  # never backwards (cf. Moco PR 4262)
         vl[ity], vu[ity] = -3.0, 3.0
@@ -131,7 +129,7 @@ class Collocation(Solver):
             accl[i], accu[i] = -100.0, 100.0
         ul = np.concatenate([accl, al, tl])
         uu = np.concatenate([accu, au, tu])
-        xs = np.concatenate([np.ones(nq), np.full(nq, 5.0), np.ones(nm), np.ones(na)])
+        xs = np.concatenate([lay.scales(), np.full(nq, 5.0), np.ones(nm), np.ones(na)])
         xs[itx] = max(v * T_max, 0.5)
         us = np.concatenate([np.full(nq, 50.0), np.ones(nm), np.ones(na)])
         return (xl, xu), (ul, uu), xs, us

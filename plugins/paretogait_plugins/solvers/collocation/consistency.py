@@ -22,20 +22,21 @@ def forward_dynamics_function(model: Any) -> Any:
     """``f(x, e, e_torque) -> xdot`` with explicit skeleton dynamics."""
     import casadi as ca
 
-    view = model.casadi_view()
-    nq, nm, na = view.nq, view.nm, view.na
+    fns = model.casadi_view().functions
+    lay = model.layout()
+    nq, nm, na = lay.nq, lay.nm, lay.na
     x = ca.SX.sym("x", 2 * nq + nm + na)
     e = ca.SX.sym("e", nm)
     et = ca.SX.sym("e_torque", na)
     q, qdot = x[:nq], x[nq : 2 * nq]
     a, at = x[2 * nq : 2 * nq + nm], x[2 * nq + nm :]
-    tau = view.joint_torques(q, qdot, a, at)[0]
-    tau_contact = view.contact(q, qdot)[3]
-    M = view.mass_matrix(q)
-    bias = view.bias_forces(q, qdot)
+    tau = fns["joint_torques"](q=q, qdot=qdot, a=a, a_torque=at)["tau"]
+    tau_contact = fns["contact"](q=q, qdot=qdot)["tau_contact"]
+    M = fns["mass_matrix"](q=q)["M"]
+    bias = fns["bias_forces"](q=q, qdot=qdot)["bias"]
     qddot = ca.solve(M, tau + tau_contact - bias)
-    xdot = ca.vertcat(qdot, qddot, view.activation_dynamics(e, a),
-                      view.torque_activation_dynamics(et, at))
+    xdot = ca.vertcat(qdot, qddot, fns["activation_dynamics"](e=e, a=a)["adot"],
+                      fns["torque_activation_dynamics"](e_torque=et, a_torque=at)["a_torque_dot"])
     return ca.Function("forward", [x, e, et], [xdot], ["x", "e", "e_torque"], ["xdot"])
 
 
@@ -51,8 +52,8 @@ def resimulate(model: Any, X: np.ndarray, U: np.ndarray, T: float, *,
     """
     import casadi as ca
 
-    view = model.casadi_view()
-    nq, nm, na = view.nq, view.nm, view.na
+    lay = model.layout()
+    nq, nm, na = lay.nq, lay.nm, lay.na
     f = forward_dynamics_function(model)
     N = X.shape[1] - 1
     h = T / N if Um is None else T / (2 * N)

@@ -1,10 +1,11 @@
 """From a solved half cycle to the record: signals, full cycle, gait events.
 
 The second half of the cycle is the first half mirrored (left and right
-swapped, ``pelvis_tx`` and the centre of mass shifted by the half-cycle
-distance).  The full cycle is then rotated so that 0 % is the right heel
-strike (the first upward crossing of ``contact_threshold`` by the right
-vertical GRF), as in the reference data, and resampled on 0, 1, ..., 100 %.
+swapped, the forward base coordinate and the centre of mass shifted by the
+half-cycle distance).  The full cycle is then rotated so that 0 % is the
+heel strike of the layout's first side (the first upward crossing of
+``contact_threshold`` by that foot's vertical GRF), as in the reference
+data, and resampled on 0, 1, ..., 100 %.
 """
 
 from __future__ import annotations
@@ -17,8 +18,11 @@ from paretogait.records import Trajectory
 
 __all__ = ["half_cycle_signals", "full_cycle", "build_trajectory", "gait_events"]
 
-#: Signals that drift by the distance travelled (channel label -> drift per metre).
-_DRIFTING = {("q", "pelvis_tx"), ("com", "x")}
+
+def drifting(model: Any) -> set[tuple[str, str]]:
+    """(signal, channel) pairs that advance by the distance travelled: the forward base
+    coordinate and the forward component (first channel) of the centre of mass."""
+    return {("q", model.layout().base.forward), ("com", model.signals()["com"].labels[0])}
 
 
 def half_cycle_signals(fn: dict[str, Any], X: np.ndarray, U: np.ndarray) -> dict[str, np.ndarray]:
@@ -31,7 +35,8 @@ def mirror_signal(model: Any, name: str, labels: tuple[str, ...], value: np.ndar
                   shift: float) -> tuple[str, np.ndarray]:
     """The value of signal ``name`` on the other side (and its name there)."""
     mir = model.mirror
-    other = mir.swap_name(name) if name.endswith(("_r", "_l")) else name
+    other = mir.swap_name(name)
+    drift = drifting(model)
     try:
         perm, sign = mir.perm_sign(name)
         out = sign[:, None] * value[perm]
@@ -41,7 +46,7 @@ def mirror_signal(model: Any, name: str, labels: tuple[str, ...], value: np.ndar
         out = value[perm]
     out = np.array(out, dtype=float)
     for i, lab in enumerate(labels):
-        if (name, lab) in _DRIFTING:
+        if (name, lab) in drift:
             out[i] += shift
     return other, out
 
@@ -98,19 +103,23 @@ def build_trajectory(model: Any, fn: dict[str, Any], X: np.ndarray, U: np.ndarra
     units = {n: info_sig[n].unit for n in signals}
     distance = speed * T
     t_full, full = full_cycle(model, signals, t, distance, labels)
-    fy = full["grf_r"][labels["grf_r"].index("Fy")]
+    lay = model.layout()
+    first, second = lay.sides[0].contact, lay.sides[1].contact
+    vertical = lay.contact_channels[1]
+    fy = full[first][labels[first].index(vertical)]
     events = gait_events(t_full, fy, contact_threshold)
     percent = np.linspace(0.0, 100.0, 101)
     cycle = {}
+    moving = drifting(model)
     for name, value in full.items():
-        drift = np.array([2 * distance if (name, lab) in _DRIFTING else 0.0 for lab in labels[name]])
+        drift = np.array([2 * distance if (name, lab) in moving else 0.0 for lab in labels[name]])
         cycle[name] = resample_cycle(t_full, value, events["heel_strike_time"], percent, drift)
-    nq = model.casadi_view().nq
-    depth = np.asarray(fn["contact"].map(N + 1)(X[:nq], X[nq : 2 * nq])[4])
+    nq = lay.nq
+    depth = np.asarray(fn["contact"].map(N + 1)(q=X[:nq], qdot=X[nq : 2 * nq])["depth"])
     events["max_penetration"] = float(max(depth.max(), 0.0))
-    fyc = cycle["grf_r"][labels["grf_r"].index("Fy")] / model.weight
+    fyc = cycle[first][labels[first].index(vertical)] / model.weight
     events["peak_vertical_grf_bw"] = float(fyc.max())
-    fyl = cycle["grf_l"][labels["grf_l"].index("Fy")] / model.weight
+    fyl = cycle[second][labels[second].index(vertical)] / model.weight
     events["flight_fraction"] = float(np.mean((fyc * model.weight <= contact_threshold)
                                               & (fyl * model.weight <= contact_threshold)))
     traj = Trajectory(time=t, signals=signals, distance=distance, labels=labels, units=units,

@@ -21,14 +21,12 @@ GUESSES = ("standing", "random", "reference")
 
 
 def standing_height(model: Any, q: np.ndarray) -> float:
-    """Pelvis height at which the lowest contact sphere just touches the ground."""
-    view = model.casadi_view()
+    """Height of the floating base at which the lowest contact point just touches the ground."""
+    lay = model.layout()
     q = np.array(q, dtype=float)
-    itY = view.coordinate_names.index("pelvis_ty")
-    q[itY] = 0.0
-    _, spheres, _, _ = view.kinematics(q)
-    radii = np.array([s.radius for s in view.params.spheres])
-    return float(-np.min(np.asarray(spheres)[1] - radii))
+    q[lay.index(lay.base.vertical)] = 0.0
+    clearance = model.casadi_view().functions["kinematics"](q=q)["clearance"]
+    return float(-np.min(np.asarray(clearance)))
 
 
 def _flight_shaped_height(standing: np.ndarray, reference: Any, N: int) -> np.ndarray:
@@ -60,41 +58,43 @@ def _flight_shaped_height(standing: np.ndarray, reference: Any, N: int) -> np.nd
 def initial_guess(kind: str, model: Any, *, N: int, speed: float, T: float, seed: int = 0,
                   reference: Any = None) -> tuple[np.ndarray, np.ndarray]:
     """States ``X (nx, N+1)`` and controls ``U (nu, N+1)`` of an initial guess."""
-    view = model.casadi_view()
-    names = view.coordinate_names
-    nq, nm, na = view.nq, view.nm, view.na
+    lay = model.layout()
+    names = lay.coordinate_names
+    nq, nm, na = lay.nq, lay.nm, lay.na
+    itx, ity = lay.index(lay.base.forward), lay.index(lay.base.vertical)
     t = np.linspace(0.0, T, N + 1)
     q = np.zeros((nq, N + 1))
-    q[names.index("pelvis_tx")] = speed * t
+    q[itx] = speed * t
     if kind == "reference":
         if reference is None:
             raise ValueError("the 'reference' initial guess needs a [reference] in the study")
         percent_half = np.linspace(0.0, 50.0, N + 1)
+        perm, sign = model.mirror.perm_sign("q")
         for quantity, ref_map in model.reference_maps().items():
             if ref_map.signal != "q" or quantity not in reference:
                 continue
             curve = reference.get(quantity)
             right = np.asarray(curve.resample(percent_half).mean) * ref_map.scale + ref_map.offset
-            q[names.index(ref_map.channel)] = right
-            left_name = ref_map.channel[:-2] + "_l" if ref_map.channel.endswith("_r") else None
-            if left_name in names:
+            i = names.index(ref_map.channel)
+            q[i] = right
+            j = int(perm[i])  # the same coordinate on the other side
+            if j != i:
                 left = np.asarray(curve.resample(percent_half + 50.0).mean)
-                q[names.index(left_name)] = left * ref_map.scale + ref_map.offset
+                q[j] = sign[j] * (left * ref_map.scale + ref_map.offset)
     elif kind not in ("standing", "random"):
         raise ValueError(f"unknown initial guess {kind!r}; use one of {GUESSES}")
     a = np.full((nm, N + 1), 0.1)
     if kind == "random":
         rng = np.random.default_rng(seed)
         for j, name in enumerate(names):
-            if name not in ("pelvis_tx", "pelvis_ty"):
+            if j not in (itx, ity):
                 q[j] += rng.uniform(-0.15, 0.15)
         a = np.clip(a + rng.uniform(-0.05, 0.15, size=(nm, 1)), 0.02, 1.0) * np.ones((1, N + 1))
-    ity = names.index("pelvis_ty")
     q[ity] = np.array([standing_height(model, q[:, k]) for k in range(N + 1)]) - 0.01
     if kind == "reference":
         q[ity] = _flight_shaped_height(q[ity] + 0.01, reference, N)
     qdot = np.gradient(q, t, axis=1) if N > 1 else np.zeros_like(q)
-    qdot[names.index("pelvis_tx")] = speed
+    qdot[itx] = speed
     qddot = np.gradient(qdot, t, axis=1) if N > 1 else np.zeros_like(q)
     at = np.zeros((na, N + 1))
     X = np.vstack([q, qdot, a, at])

@@ -32,8 +32,10 @@ def gait_figures(model: Any, traj: Any, threshold: float = 20.0) -> dict[str, An
     ``qdot``.
     """
     W = model.weight
-    fy = traj.channel("grf_r", "Fy", cycle=True)
-    fyl = traj.channel("grf_l", "Fy", cycle=True)
+    lay = model.layout()
+    vertical = lay.contact_channels[1]
+    fy = traj.channel(lay.sides[0].contact, vertical, cycle=True)
+    fyl = traj.channel(lay.sides[1].contact, vertical, cycle=True)
     on = fy > threshold
     off = np.flatnonzero(~on[1:]) + 1
     end = int(off[0]) if off.size else len(fy) - 1  # first unloaded sample after 0 %
@@ -49,10 +51,9 @@ def gait_figures(model: Any, traj: Any, threshold: float = 20.0) -> dict[str, An
     pct = traj.percent
     f0, f1 = fy[end - 1], fy[end]
     toe_off = pct[end - 1] + (f0 - threshold) / (f0 - f1) * (pct[end] - pct[end - 1])
-    knee = np.degrees(traj.channel("q", "knee_angle_r", cycle=True))  # flexion negative
-    view = model.casadi_view()
+    knee = np.degrees(traj.channel("q", lay.side_coordinate(0, "knee"), cycle=True))  # flexion negative
     q, qdot = traj.cycle["q"], traj.cycle["qdot"]
-    depth = np.asarray(view.contact.map(q.shape[1])(q, qdot)[4])
+    depth = np.asarray(model.casadi_view().functions["contact"].map(q.shape[1])(q=q, qdot=qdot)["depth"])
     return {
         "stance_fraction": float(toe_off / 100.0),
         "flight_fraction": float(np.mean(((fy <= threshold) & (fyl <= threshold))[:-1])),

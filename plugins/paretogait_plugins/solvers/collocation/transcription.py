@@ -14,8 +14,8 @@ Constraints, in the order they sit in ``g``:
    scales;
 2. path constraints: ``dynamics_residual / body_mass`` at every node (and
    midpoint);
-3. symmetry: ``x_N = M x_0`` except ``pelvis_tx``, and ``e_N = M e_0``;
-   ``pelvis_tx(T) - pelvis_tx(0) = v T`` (the prescribed average speed);
+3. symmetry: ``x_N = M x_0`` except the forward base coordinate ``x_f``, and ``e_N = M e_0``;
+   ``x_f(T) - x_f(0) = v T`` (the prescribed average speed);
 4. the scalarisation's inequality constraints (``w_i * Jn_i - t <= 0`` for
    Chebyshev).
 
@@ -149,20 +149,22 @@ def node_functions(problem: Problem) -> dict[str, Any]:
     import casadi as ca
 
     model = problem.model
-    view = model.casadi_view()
-    nq, nm, na = view.nq, view.nm, view.na
+    fns = model.casadi_view().functions
+    lay = model.layout()
+    nq, nm, na = lay.nq, lay.nm, lay.na
     x = ca.SX.sym("x", 2 * nq + nm + na)
     u = ca.SX.sym("u", nq + nm + na)
     q, qdot = x[:nq], x[nq : 2 * nq]
     a, at = x[2 * nq : 2 * nq + nm], x[2 * nq + nm :]
     qddot, e, et = u[:nq], u[nq : nq + nm], u[nq + nm :]
-    adot = view.activation_dynamics(e, a)
-    atdot = view.torque_activation_dynamics(et, at)
+    adot = fns["activation_dynamics"](e=e, a=a)["adot"]
+    atdot = fns["torque_activation_dynamics"](e_torque=et, a_torque=at)["a_torque_dot"]
     xdot = ca.vertcat(qdot, qddot, adot, atdot)
-    residual = view.dynamics_residual(q, qdot, qddot, a, at) / float(model.body_mass)
-    outs = view.signals(q, qdot, qddot, a, e, at, et)
-    names = view.info["signal_names"]
-    sig = dict(zip(names, outs))
+    residual = fns["dynamics_residual"](q=q, qdot=qdot, qddot=qddot, a=a, a_torque=at)["residual"]
+    residual = residual / float(lay.body_mass)
+    sig = fns["signals"](q=q, qdot=qdot, qddot=qddot, a=a, e=e, a_torque=at, e_torque=et)
+    names = list(model.casadi_view().signal_names)
+    outs = [sig[n] for n in names]
     L = ca.vertcat(*[obj.integrand(sig) for obj in problem.objectives])
     return {
         "dynamics": ca.Function("dynamics", [x, u], [xdot]),
@@ -170,7 +172,7 @@ def node_functions(problem: Problem) -> dict[str, Any]:
         "integrands": ca.Function("integrands", [x, u], [L]),
         "signals": ca.Function("signals", [x, u], list(outs), ["x", "u"], names,
                                {"allow_duplicate_io_names": True}),
-        "contact": view.contact,
+        "contact": fns["contact"],
         "names": names,
     }
 
@@ -196,8 +198,8 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
     if scheme not in SCHEMES:
         raise ValueError(f"unknown collocation scheme {scheme!r}; use one of {SCHEMES}")
     model = problem.model
-    view = model.casadi_view()
-    nq, nm, na = view.nq, view.nm, view.na
+    lay = model.layout()
+    nq, nm, na = lay.nq, lay.nm, lay.na
     nx, nu = 2 * nq + nm + na, nq + nm + na
     N = int(mesh_intervals)
     n_obj = problem.n_obj
@@ -285,7 +287,7 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
 
     # ------------------------------------------------------------- symmetry
     Mx, Mu = _mirror_matrix(model, nq, nm, na)
-    itx = view.coordinate_names.index("pelvis_tx")
+    itx = lay.index(lay.base.forward)
     keep = np.ones(nx, dtype=bool)
     keep[itx] = False
     sym_x = ca.mtimes(ca.DM(Mx), X[:, 0]) - X[:, N]
@@ -337,7 +339,7 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
             lbx[index[name]] = np.tile(ul / u_scale, cols)
             ubx[index[name]] = np.tile(uu / u_scale, cols)
     first_tx = index["X"].start + itx
-    lbx[first_tx] = ubx[first_tx] = 0.0  # the half cycle starts at pelvis_tx = 0
+    lbx[first_tx] = ubx[first_tx] = 0.0  # the half cycle starts at forward position 0
     if nQ:
         q0 = np.arange(nQ) + index["Q"].start
         lbx[q0] = ubx[q0] = 0.0  # accumulators start at 0
