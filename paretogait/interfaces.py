@@ -535,6 +535,10 @@ class GaitModel(Model):
     @abstractmethod
     def casadi_view(self) -> CasadiView: ...
 
+    @abstractmethod
+    def max_muscle_forces(self) -> np.ndarray:
+        """Maximal isometric force (N, > 0) of each muscle, in the layout's order."""
+
     def forward_view(self, *, timestep: float | None = None) -> ForwardView:
         raise NotImplementedError(f"model {self.plugin_name!r} has no forward view")
 

@@ -28,11 +28,12 @@ BASES = [
     "vasti", "gastrocnemius", "soleus", "tibialis_anterior",
 ]
 MUSCLES = [f"{b}_{s}" for s in ("r", "l") for b in BASES]
+# the controller's role labels (controller.role_labels), in gait2d's coordinate order
 COORDS = [
-    "pelvis_tx", "pelvis_ty", "pelvis_tilt", "lumbar_extension", "hip_flexion_r", "knee_angle_r",
-    "ankle_angle_r", "hip_flexion_l", "knee_angle_l", "ankle_angle_l", "arm_flex_r", "arm_flex_l",
+    "base_forward", "base_vertical", "base_orientation", "lumbar", "hip_r", "knee_r",
+    "ankle_r", "hip_l", "knee_l", "ankle_l", "arm_r", "arm_l",
 ]
-TORQUES = {"lumbar_extension": "lumbar_extension", "arm_flex_r": "arm_flex_r", "arm_flex_l": "arm_flex_l"}
+TORQUES = {"lumbar_extension": "lumbar", "arm_flex_r": "arm_r", "arm_flex_l": "arm_l"}
 FMAX = np.linspace(800.0, 5000.0, len(MUSCLES))
 NM, NQ = len(MUSCLES), len(COORDS)
 
@@ -167,9 +168,9 @@ def test_constant_torso_pd_knee_and_ta_laws():
     c = make(x)
     q = np.zeros(NQ)
     qd = np.zeros(NQ)
-    q[COORDS.index("pelvis_tilt")] = -0.1  # trunk leaning 0.1 rad forward
-    qd[COORDS.index("pelvis_tilt")] = -0.2
-    q[COORDS.index("knee_angle_r")] = -0.6  # 0.6 rad of knee flexion
+    q[COORDS.index("base_orientation")] = -0.1  # trunk leaning 0.1 rad forward
+    qd[COORDS.index("base_orientation")] = -0.2
+    q[COORDS.index("knee_r")] = -0.6  # 0.6 rad of knee flexion
     F = np.zeros(NM)
     F[idx("soleus_r")] = 0.25 * FMAX[idx("soleus_r")]
     for _ in range(30):  # past every delay
@@ -195,9 +196,9 @@ def test_late_swing_hip_pd_with_foot_placement_feedback():
 
     def late_swing_right(c, v, d_left):
         qd = np.zeros(NQ)
-        qd[COORDS.index("pelvis_tx")] = v
+        qd[COORDS.index("base_forward")] = v
         q = np.zeros(NQ)
-        q[COORDS.index("hip_flexion_r")] = 0.1
+        q[COORDS.index("hip_r")] = 0.1
         for _ in range(30):  # right leg in late swing (ankle ahead of the COM), left in stance
             e, _ = step(c, q=q, qd=qd, grf=(0.0, 500.0), d=(0.3, d_left))
         assert c.state_names[0] == "late_swing"
@@ -217,7 +218,7 @@ def test_torque_actuators_pd_to_stance_and_swing_targets():
     c = make({"arm.kp": 2.0, "arm.kd": 0.0, "arm.target_stance": -0.2, "arm.target_swing": 0.3,
               "lumbar.kp": 1.0, "lumbar.kd": 0.5, "lumbar.target": 0.1})
     qd = np.zeros(NQ)
-    qd[COORDS.index("lumbar_extension")] = 0.2
+    qd[COORDS.index("lumbar")] = 0.2
     _, et = step(c, qd=qd, grf=(500.0, 0.0), d=(0.3, -0.3))  # right stance, left swing
     assert et == pytest.approx([1.0 * 0.1 - 0.5 * 0.2, 2.0 * (-0.2), 2.0 * 0.3])
 

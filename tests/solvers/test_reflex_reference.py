@@ -19,7 +19,7 @@ from paretogait_plugins.scalarizations.weighted_sum import WeightedSum
 from paretogait_plugins.solvers.reflex.design import ReflexDesign
 from paretogait_plugins.solvers.reflex.fitness import TRACK_CAP, Evaluator, FitnessSettings, tracking_error
 from paretogait_plugins.solvers.reflex.reference import (
-    TRACKED,
+    tracked,
     load_reference,
     reference_from_trajectory,
     save_reference,
@@ -51,7 +51,7 @@ def test_reference_is_the_half_cycle_then_its_mirror(model):
     ref = reference_from_trajectory(model, tr)
     assert ref["cycle_duration"] == pytest.approx(0.6) and ref["speed"] == pytest.approx(3.0)
     q = tr.signals["q"]
-    for c in TRACKED:
+    for c in tracked(model):
         cyc = np.asarray(ref["cycle"][c])
         assert cyc.shape == (101,)
         assert cyc[0] == pytest.approx(q[coords.index(c), 0])
@@ -67,7 +67,7 @@ def test_reference_files_round_trip_and_bad_files_are_named(model, tmp_path):
     p = tmp_path / "ref.json"
     save_reference(p, reference_from_trajectory(model, half_cycle(model)), study="x")
     ref = load_reference(p, model)
-    assert set(ref["cycle"]) == set(TRACKED) and ref["base_state"]["q"].shape == (len(model.coordinate_names()),)
+    assert set(ref["cycle"]) == set(tracked(model)) and ref["base_state"]["q"].shape == (len(model.coordinate_names()),)
     with pytest.raises(InputError, match="does not exist"):
         load_reference(tmp_path / "nope.json", model)
     (tmp_path / "bad.json").write_text("{")
@@ -108,7 +108,7 @@ def test_tracking_error_is_the_rms_over_the_tracked_angles(model):
     coords = list(model.coordinate_names())
     qc = np.zeros((len(coords), 101))
     traj = SimpleNamespace(cycle={"q": qc}, labels={"q": tuple(coords)})
-    cycle = {c: np.zeros(101) for c in TRACKED}
+    cycle = {c: np.zeros(101) for c in tracked(model)}
     assert tracking_error(traj, cycle) == 0.0
     qc[coords.index("knee_angle_r")] = 0.4  # one of 8 angles off by 0.4 rad
     assert tracking_error(traj, cycle) == pytest.approx(np.sqrt(0.4**2 / 8))
@@ -123,10 +123,10 @@ def test_tracking_term_enters_the_fitness(model):
     x = d.space.default
     w = np.array([0.5, 0.5])
     f0 = Evaluator(problem, plain, d).score(x, w)
-    cycle = {c: np.full(101, 0.3) for c in TRACKED}
-    tracked = Evaluator(problem, replace(plain, track_weight=10.0, track_cycle=cycle), d).score(x, w)
-    assert tracked.time_reached == f0.time_reached
-    extra = tracked.fitness - f0.fitness
+    cycle = {c: np.full(101, 0.3) for c in tracked(model)}
+    scored = Evaluator(problem, replace(plain, track_weight=10.0, track_cycle=cycle), d).score(x, w)
+    assert scored.time_reached == f0.time_reached
+    extra = scored.fitness - f0.fitness
     assert 0.0 < extra <= 10.0 * TRACK_CAP
 
 

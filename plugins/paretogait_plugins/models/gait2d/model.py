@@ -171,6 +171,11 @@ class Gait2D(GaitModel):
             postures=postures,
         )
 
+    def max_muscle_forces(self) -> Any:
+        import numpy as np
+
+        return np.array([m.max_isometric_force for m in self.parameters().muscles])
+
     def forward_view(self, *, timestep: float | None = None) -> Any:
         """The contract's forward view: the :class:`~.mjcf_view.MujocoView` (cached) or, for another
         ``timestep`` (s), a private one with that time step."""

@@ -24,8 +24,8 @@ and knee angles its law reads):
 * force feedback:  e = c0 + G ~F(t - d)
 * stretch:         e = c0 + G [~l(t - d) - l_off]+
 * TA in stance:    e = c0 + G [~l_TA - l_off]+ + G_SOL ~F_SOL   (G_SOL <= 0, inhibition)
-* torso PD:        e = c0 + [s (kp (theta_ref - theta) - kd dtheta)]+, theta = pelvis_tilt +
-  lumbar_extension (positive = leaning back), s = +1 for the hip extensors
+* torso PD:        e = c0 + [s (kp (theta_ref - theta) - kd dtheta)]+, theta = base orientation +
+  lumbar extension (positive = leaning back), s = +1 for the hip extensors
   (GMAX, HAMS), -1 for the flexor (ILPSO)
 * hip PD (late swing): e = c0 + [s (kp (hip_target - hip) - kd dhip)]+, s = +1 ILPSO, -1 GMAX,
   with the foot-placement target ``hip_target = hip_ref + c_d (x_com - x_ankle,stance) +
@@ -224,11 +224,11 @@ _GLOBAL_SPECS = [
                   "late-swing hip target + c_v (forward pelvis velocity - target speed) (rad s/m)"),
     ParameterSpec("lumbar.kp", 0.0, 20.0, 3.0, "lumbar actuator P gain (excitation / rad)"),
     ParameterSpec("lumbar.kd", 0.0, 5.0, 0.3, "lumbar actuator D gain (excitation s / rad)"),
-    ParameterSpec("lumbar.target", -0.5, 0.5, 0.0, "lumbar_extension target (rad)"),
+    ParameterSpec("lumbar.target", -0.5, 0.5, 0.0, "lumbar joint target (rad)"),
     ParameterSpec("arm.kp", 0.0, 20.0, 2.0, "arm actuator P gain"),
     ParameterSpec("arm.kd", 0.0, 5.0, 0.2, "arm actuator D gain"),
-    ParameterSpec("arm.target_stance", -1.0, 1.5, -0.2, "arm_flex target while the ipsilateral leg is in stance"),
-    ParameterSpec("arm.target_swing", -1.0, 1.5, 0.2, "arm_flex target while the ipsilateral leg is in swing"),
+    ParameterSpec("arm.target_stance", -1.0, 1.5, -0.2, "arm (shoulder flexion) target while the ipsilateral leg is in stance"),
+    ParameterSpec("arm.target_swing", -1.0, 1.5, 0.2, "arm (shoulder flexion) target while the ipsilateral leg is in swing"),
 ]
 
 
@@ -273,6 +273,26 @@ def _initial_state(contact: np.ndarray, d: np.ndarray, d_ls: float, d_lsw: float
     )
 
 
+def role_labels(layout: Any) -> tuple[dict[str, str], dict[str, str]]:
+    """The controller's labels of a layout's muscles and coordinates.
+
+    Muscles: ``<group>_<r|l>`` (the side's muscle role; ``r`` = first side);
+    coordinates: ``base_forward``/``base_vertical``/``base_orientation``, the
+    unsided roles (``lumbar``), ``<role>_<r|l>`` (``hip_r``...); coordinates
+    without a role keep their name (no law reads them).
+    """
+    legs = "rl"
+    muscles = {m: m for m in layout.muscles}
+    coords = {c: c for c in layout.coordinate_names}
+    b = layout.base
+    coords.update({b.forward: "base_forward", b.vertical: "base_vertical", b.orientation: "base_orientation"})
+    coords.update({c: role for role, c in layout.joints.items()})
+    for k, side in enumerate(layout.sides):
+        muscles.update({m: f"{group}_{legs[k]}" for group, m in side.muscles.items()})
+        coords.update({c: f"{role}_{legs[k]}" for role, c in side.coordinates.items()})
+    return muscles, coords
+
+
 def _split(name: str) -> tuple[str, str]:
     if name.endswith("_r") or name.endswith("_l"):
         return name[:-2], name[-1]
@@ -282,9 +302,11 @@ def _split(name: str) -> tuple[str, str]:
 class ReflexController:
     """Seed 001's per-limb FSM reflex controller for a planar model (see the module docstring).
 
-    Construct with :meth:`for_model` (gait2d) or directly from names.
-    ``coordinate_names`` must include pelvis_tilt, lumbar_extension,
-    hip_flexion_{r,l}, knee_angle_{r,l}.  ``update`` returns views of
+    Construct with :meth:`for_model` (any :class:`~paretogait.interfaces.GaitModel`)
+    or directly from the controller's role labels (:func:`role_labels`):
+    muscles ``<group>_<r|l>``, coordinates ``base_forward``,
+    ``base_orientation``, ``lumbar``, ``hip_<r|l>``, ``knee_<r|l>`` (and
+    ``arm_<r|l>`` for arm actuators); ``r`` is the layout's first side.  ``update`` returns views of
     preallocated arrays (``e``, ``e_torque``): copy them to keep them.
     """
 
@@ -368,18 +390,18 @@ class ReflexController:
         self.delay_steps = np.array([int(round(NEURAL_DELAYS[b] / dt)) for b in bases], dtype=np.intp)
         self.nbuf = int(self.delay_steps.max()) + 1
         ci = {c: i for i, c in enumerate(self.coordinate_names)}
-        need = ["pelvis_tx", "pelvis_tilt", "lumbar_extension", "hip_flexion_r", "hip_flexion_l", "knee_angle_r", "knee_angle_l"]
+        need = ["base_forward", "base_orientation", "lumbar", "hip_r", "hip_l", "knee_r", "knee_l"]
         missing = [c for c in need if c not in ci]
         if missing:
             raise ValueError(f"reflex controller: model lacks coordinates {missing}")
         nq = len(self.coordinate_names)
         # q-derived sensors: trunk angle, hip_r, hip_l, knee flexion r, l (= -knee_angle)
         Mq = np.zeros((5, nq))
-        Mq[0, ci["pelvis_tilt"]] = Mq[0, ci["lumbar_extension"]] = 1.0
-        Mq[1, ci["hip_flexion_r"]] = Mq[2, ci["hip_flexion_l"]] = 1.0
-        Mq[3, ci["knee_angle_r"]] = Mq[4, ci["knee_angle_l"]] = -1.0
+        Mq[0, ci["base_orientation"]] = Mq[0, ci["lumbar"]] = 1.0
+        Mq[1, ci["hip_r"]] = Mq[2, ci["hip_l"]] = 1.0
+        Mq[3, ci["knee_r"]] = Mq[4, ci["knee_l"]] = -1.0
         self._Mq = Mq
-        self._i_tx = ci["pelvis_tx"]
+        self._i_tx = ci["base_forward"]
         # sensor row: ~F (nm), ~l (nm), q-sensors (5), their rates (5), d = x_ankle - x_com [r, l],
         # v - v_target, constant 1
         self._o_q = 2 * nm
@@ -446,9 +468,9 @@ class ReflexController:
             if coord not in ci:
                 raise ValueError(f"torque actuator {name!r}: unknown coordinate {coord!r}")
             self._t_coord[k] = ci[coord]
-            if coord == "lumbar_extension":
+            if coord == "lumbar":
                 self._t_group.append("lumbar")
-            elif coord in ("arm_flex_r", "arm_flex_l"):
+            elif coord in ("arm_r", "arm_l"):
                 self._t_group.append("arm")
                 self._t_leg[k] = 0 if coord.endswith("_r") else 1
             else:
@@ -475,13 +497,14 @@ class ReflexController:
     # ------------------------------------------------------------ construction
     @classmethod
     def for_model(cls, model: Any, *, timestep: float, params: Any = None, **kw: Any) -> "ReflexController":
-        """From a gait2d model (``model.parameters()``: muscles, F_max, coordinates, torque actuators)."""
-        P = model.parameters()
+        """From a model's contract: its layout's roles (:func:`role_labels`) and maximal muscle forces."""
+        lay = model.layout()
+        muscles, coords = role_labels(lay)
         return cls(
-            [m.name for m in P.muscles],
-            [m.max_isometric_force for m in P.muscles],
-            list(P.coordinates),
-            {a.name: a.coordinate for a in P.torque_actuators},
+            [muscles[m] for m in lay.muscles],
+            list(model.max_muscle_forces()),
+            [coords[c] for c in lay.coordinate_names],
+            {a: coords[lay.actuated[a]] for a in lay.torque_actuators},
             timestep=timestep,
             params=params,
             **kw,

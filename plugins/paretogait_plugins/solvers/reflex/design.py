@@ -4,17 +4,18 @@ Seed 001 optimised 85 controller parameters and 33 initial conditions
 together.  Here the controller's :class:`~.parameters.DesignSpace` (61
 parameters for gait2d) is followed by 14 initial-state parameters, offsets
 from :func:`~.simulate.default_initial_state`'s mid-stride posture (right leg
-forward):
+forward), over the model's layout (:func:`tracked_coordinates`):
 
-* ``init.<coordinate>`` for pelvis_tilt, lumbar_extension and the hip, knee
-  and ankle angles of both legs: angle offsets (rad), clipped to the joint
-  ranges;
-* ``init.speed_factor``: forward pelvis velocity = target speed x (1 + this);
-* ``init.pelvis_vy`` (m/s) and ``init.<hip/knee>_vel_<side>`` (rad/s): initial
-  velocities.
+* ``init.<coordinate>`` for the base orientation, the unsided joints
+  (lumbar) and the hip, knee and ankle angles of both sides: angle offsets
+  (rad), clipped to the joint ranges;
+* ``init.speed_factor``: forward base velocity = target speed x (1 + this);
+* ``init.pelvis_vy`` (m/s, the base's vertical velocity; the name is kept
+  for the stored designs) and ``init.<hip/knee coordinate>_vel`` (rad/s):
+  initial velocities.
 
-``pelvis_ty`` is not a parameter: it is set so that the lowest contact
-sphere starts 2 mm above the ground.  The optimiser works on ``z`` in
+The base height is not a parameter: it is set so that the lowest contact
+point starts 2 mm above the ground.  The optimiser works on ``z`` in
 ``[0, 1]^n`` (``x = lower + z (upper - lower)``), which gives CMA-ES one
 scale for every parameter.
 """
@@ -27,24 +28,34 @@ import numpy as np
 
 from .controller import ReflexController
 from .parameters import DesignSpace, ParameterBoundsError, ParameterSpec
-from .simulate import default_initial_state
+from .simulate import default_initial_state, place_on_ground
 
-__all__ = ["ReflexDesign", "INITIAL_SPECS"]
+__all__ = ["ReflexDesign", "initial_specs", "tracked_coordinates"]
 
-_ANGLES = (
-    "pelvis_tilt", "lumbar_extension", "hip_flexion_r", "knee_angle_r", "ankle_angle_r",
-    "hip_flexion_l", "knee_angle_l", "ankle_angle_l",
-)
-_VELS = ("hip_flexion_r", "knee_angle_r", "hip_flexion_l", "knee_angle_l")
 
-INITIAL_SPECS = (
-    [ParameterSpec(f"init.{c}", -0.4, 0.4, 0.0, f"initial {c} offset from the mid-stride posture (rad)") for c in _ANGLES]
-    + [
-        ParameterSpec("init.speed_factor", -0.5, 0.5, 0.0, "initial forward speed = target x (1 + this)"),
-        ParameterSpec("init.pelvis_vy", -0.5, 0.5, 0.0, "initial vertical pelvis velocity (m/s)"),
-    ]
-    + [ParameterSpec(f"init.{c}_vel", -6.0, 6.0, 0.0, f"initial {c} velocity (rad/s)") for c in _VELS]
-)
+def tracked_coordinates(layout: Any) -> tuple[str, ...]:
+    """Base orientation, unsided joints, then hip, knee, ankle of each side (the angles a gait
+    controller and its reference compare); for gait2d pelvis_tilt, lumbar_extension, hip/knee/ankle r, l."""
+    per_side = [s.coordinates[r] for s in layout.sides for r in ("hip", "knee", "ankle")]
+    return (layout.base.orientation, *layout.joints.values(), *per_side)
+
+
+def _velocity_coordinates(layout: Any) -> tuple[str, ...]:
+    return tuple(s.coordinates[r] for s in layout.sides for r in ("hip", "knee"))
+
+
+def initial_specs(layout: Any) -> list[ParameterSpec]:
+    """The initial-state parameters of a layout (see the module docstring)."""
+    return (
+        [ParameterSpec(f"init.{c}", -0.4, 0.4, 0.0, f"initial {c} offset from the mid-stride posture (rad)")
+         for c in tracked_coordinates(layout)]
+        + [
+            ParameterSpec("init.speed_factor", -0.5, 0.5, 0.0, "initial forward speed = target x (1 + this)"),
+            ParameterSpec("init.pelvis_vy", -0.5, 0.5, 0.0, "initial vertical velocity of the floating base (m/s)"),
+        ]
+        + [ParameterSpec(f"init.{c}_vel", -6.0, 6.0, 0.0, f"initial {c} velocity (rad/s)")
+           for c in _velocity_coordinates(layout)]
+    )
 
 
 class ReflexDesign:
@@ -56,10 +67,13 @@ class ReflexDesign:
         self.controller_options = dict(controller_options or {})
         self.controller = ReflexController.for_model(model, timestep=self.timestep, **self.controller_options)
         self.n_controller = len(self.controller.space)
-        self.space = DesignSpace(list(self.controller.space.specs) + list(INITIAL_SPECS))
-        P = model.parameters()
-        self._coords = list(P.coordinates)
-        self._ranges = P.ranges
+        lay = model.layout()
+        self.space = DesignSpace(list(self.controller.space.specs) + initial_specs(lay))
+        self._layout = lay
+        self._coords = lay.coordinate_names
+        self._ranges = {c.name: (c.lower, c.upper) for c in lay.coordinates}
+        self._angles = tracked_coordinates(lay)
+        self._vels = _velocity_coordinates(lay)
 
     # ------------------------------------------------------------ vectors
     @property
@@ -120,23 +134,20 @@ class ReflexDesign:
         else:  # the default posture (and its kinematics evaluation) is not needed
             st = {"q": np.asarray(base["q"], dtype=float), "qdot": np.asarray(base["qdot"], dtype=float),
                   "a": np.asarray(base["a"], dtype=float),
-                  "a_torque": np.zeros(len(self.model.parameters().torque_actuators))}
+                  "a_torque": np.zeros(self._layout.na)}
         q, qd = st["q"].copy(), st["qdot"].copy()
         c = self._coords
-        for name in _ANGLES:
+        base = self._layout.base
+        for name in self._angles:
             i = c.index(name)
             v = q[i] + x[g[f"init.{name}"]]
             if name in self._ranges:
                 lo, hi = self._ranges[name]
                 v = min(max(v, lo), hi)
             q[i] = v
-        qd[c.index("pelvis_tx")] = speed * (1.0 + x[g["init.speed_factor"]])
-        qd[c.index("pelvis_ty")] += x[g["init.pelvis_vy"]]
-        for name in _VELS:
+        qd[c.index(base.forward)] = speed * (1.0 + x[g["init.speed_factor"]])
+        qd[c.index(base.vertical)] += x[g["init.pelvis_vy"]]
+        for name in self._vels:
             qd[c.index(name)] += x[g[f"init.{name}_vel"]]
-        kin = self.model.casadi_view().functions["kinematics"]
-        q[c.index("pelvis_ty")] = 0.0
-        sphere_pos = np.asarray(kin(q)[1])
-        radii = np.array([s.radius for s in self.model.parameters().spheres])
-        q[c.index("pelvis_ty")] = -float(np.min(sphere_pos[1] - radii)) + 0.002
+        place_on_ground(self.model, q)
         return {"q": q, "qdot": qd, "a": st["a"], "a_torque": st["a_torque"]}

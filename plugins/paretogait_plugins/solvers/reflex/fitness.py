@@ -128,7 +128,8 @@ class Evaluator:
         state = d.initial_state(x, s.speed, s.base_state)
         if speed_scale != 1.0:
             state["qdot"] = state["qdot"].copy()
-            state["qdot"][self.problem.model.coordinate_names().index("pelvis_tx")] *= speed_scale
+            lay = self.problem.model.layout()
+            state["qdot"][lay.index(lay.base.forward)] *= speed_scale
         return self.sim.run(
             ctrl,
             duration=s.duration,
@@ -175,7 +176,8 @@ class Evaluator:
         s = self.settings
         t_end = res.time_reached
         q = res.q
-        i_tx = res.coordinate_names.index("pelvis_tx") if res.coordinate_names else 0
+        lay = self.problem.model.layout()
+        i_tx = lay.index(lay.base.forward)
         n = len(res.time)
         v1 = v2 = 0.0
         if n >= 4:
@@ -200,7 +202,7 @@ class Evaluator:
                 effort = s.effort_cap
         limit = 0.0
         if s.limit_penalty > 0 and n:
-            for c in ("knee_angle_r", "knee_angle_l"):
+            for c in (side.coordinates["knee"] for side in lay.sides):
                 ex = np.maximum(q[:, res.coordinate_names.index(c)] - s.knee_limit, 0.0) / 0.1
                 limit += float(np.mean(ex * ex))
         fitness = (s.fall_penalty * (1.0 - t_end / s.duration) + s.speed_penalty * speed_err

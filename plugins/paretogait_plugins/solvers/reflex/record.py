@@ -7,10 +7,12 @@ model that produced the motion).  ``qddot`` is the central difference of
 ``qdot`` on the simulation grid.  The trajectory keeps every
 ``record_every``-th simulation step; objectives integrate over it.
 
-Gait cycle: the right heel strikes are the upward crossings of
-``contact_threshold`` by the right vertical GRF; the cycle stored on the
-percent grid (0, 1, ..., 100 %, 0 % = right heel strike, as in the reference
-data) is the last complete cycle, the most settled one.
+Gait cycle: the heel strikes of the layout's first side (the right leg of
+gait2d) are the upward crossings of ``contact_threshold`` by that foot's
+vertical GRF; the cycle stored on the percent grid (0, 1, ..., 100 %, 0 % =
+that heel strike, as in the reference data) is the last complete cycle, the
+most settled one.  ``SimulationResult.grf_r`` / ``grf_l`` hold the first /
+second side's GRF; they are recorded under the sides' contact signal names.
 """
 
 from __future__ import annotations
@@ -57,8 +59,11 @@ def heel_strikes(t: np.ndarray, fy: np.ndarray, threshold: float, min_gap: float
     return t[i] + frac * (t[i + 1] - t[i])
 
 
-#: Signals the simulation records itself (MuJoCo's contact forces, the applied muscle forces).
-_FROM_SIMULATION = ("grf_r", "grf_l", "F_muscle")
+
+def _from_simulation(model: Any, res: SimulationResult) -> dict[str, np.ndarray]:
+    """Signals the simulation records itself (the forward view's contact forces, the applied muscle forces)."""
+    first, second = (s.contact for s in model.layout().sides)
+    return {first: res.grf_r, second: res.grf_l, "F_muscle": res.F}
 
 
 def signals_function(model: Any, names: tuple[str, ...] | None = None) -> tuple[Any, list[str]]:
@@ -71,7 +76,7 @@ def signals_function(model: Any, names: tuple[str, ...] | None = None) -> tuple[
 
     view = model.casadi_view()
     full = view.functions["signals"]
-    all_names = list(view.info["signal_names"])
+    all_names = list(view.signal_names)
     if names is None:
         return full, all_names
     unknown = sorted(set(names) - set(all_names))
@@ -155,8 +160,8 @@ def _signals(model: Any, res: SimulationResult, keep: np.ndarray, fn: Any = None
                         res.a_torque[keep].T, res.e_torque[keep].T)
     outs = outs if isinstance(outs, (list, tuple)) else [outs]
     sig = {name: np.asarray(v, dtype=float).reshape(-1, n) for name, v in zip(names, outs)}
-    recorded = {"grf_r": res.grf_r, "grf_l": res.grf_l, "F_muscle": res.F}
-    for name in _FROM_SIMULATION:
+    recorded = _from_simulation(model, res)
+    for name in recorded:
         if fn is None or name in sig:  # MuJoCo's contact and the applied forces, not the CasADi view's
             sig[name] = recorded[name][keep].T.copy()
     return sig
@@ -232,7 +237,8 @@ def trajectory_from_simulation(
         tq = hs[-2] + percent / 100.0 * (hs[-1] - hs[-2])
         cycle = {k: np.vstack([np.interp(tq, t, row) for row in v]) for k, v in sig.items()}
         # the GRFs of the cycle from the full-rate simulation (impacts are short)
-        for side, arr in (("grf_r", res.grf_r), ("grf_l", res.grf_l)):
+        first, second = (s.contact for s in model.layout().sides)
+        for side, arr in ((first, res.grf_r), (second, res.grf_l)):
             cycle[side] = np.vstack([np.interp(tq, res.time, arr[:, j]) for j in range(2)])
     traj = Trajectory(
         time=t, signals=sig, distance=float(res.distance), labels=labels, units=units,

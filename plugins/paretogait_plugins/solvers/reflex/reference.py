@@ -34,15 +34,17 @@ import numpy as np
 
 from paretogait.errors import InputError, ParetogaitError
 
-__all__ = ["REFERENCE_FORMAT", "TRACKED", "reference_from_trajectory", "load_reference", "save_reference",
+__all__ = ["REFERENCE_FORMAT", "tracked", "reference_from_trajectory", "load_reference", "save_reference",
            "parse_base_state"]
 
 REFERENCE_FORMAT = "paretogait-gait-reference"
-#: Joint angles the tracking term compares (rad).
-TRACKED = (
-    "pelvis_tilt", "lumbar_extension", "hip_flexion_r", "knee_angle_r", "ankle_angle_r",
-    "hip_flexion_l", "knee_angle_l", "ankle_angle_l",
-)
+
+
+def tracked(model: Any) -> tuple[str, ...]:
+    """Joint angles the tracking term compares (rad): :func:`.design.tracked_coordinates` of the layout."""
+    from .design import tracked_coordinates
+
+    return tracked_coordinates(model.layout())
 
 
 def reference_from_trajectory(model: Any, traj: Any, *, half_cycle: bool = True) -> dict[str, Any]:
@@ -51,10 +53,10 @@ def reference_from_trajectory(model: Any, traj: Any, *, half_cycle: bool = True)
     ``half_cycle``: the trajectory is a symmetric half cycle (the collocation
     studies' default), completed by its mirror; otherwise a full cycle.
     """
-    from paretogait_plugins.models.gait2d.mirror import mirror_permutation
-
-    coords = list(model.coordinate_names())
-    muscles = [m.name for m in model.parameters().muscles]
+    lay = model.layout()
+    coords = lay.coordinate_names
+    muscles = list(lay.muscles)
+    i_tx = lay.index(lay.base.forward)
     t = np.asarray(traj.time, dtype=float)
     q = np.asarray(traj.signals["q"], dtype=float)
     qd = np.asarray(traj.signals["qdot"], dtype=float)
@@ -63,17 +65,16 @@ def reference_from_trajectory(model: Any, traj: Any, *, half_cycle: bool = True)
         raise ValueError(f"trajectory q has shape {q.shape}, expected ({len(coords)}, {t.size})")
     T = float(t[-1] - t[0])
     if half_cycle:
-        perm = mirror_permutation(coords)
-        q2 = q[perm]
-        q2[coords.index("pelvis_tx")] += q[coords.index("pelvis_tx"), -1] - q[coords.index("pelvis_tx"), 0]
+        q2 = np.asarray(model.mirror.apply("q", q), dtype=float)
+        q2[i_tx] += q[i_tx, -1] - q[i_tx, 0]
         tt = np.r_[t - t[0], (t - t[0])[1:] + T]
         qq = np.hstack([q, q2[:, 1:]])
         duration = 2.0 * T
     else:
         tt, qq, duration = t - t[0], q, T
     pct = np.linspace(0.0, 1.0, 101) * duration
-    cycle = {c: np.interp(pct, tt, qq[coords.index(c)]).tolist() for c in TRACKED}
-    distance = float(qq[coords.index("pelvis_tx"), -1] - qq[coords.index("pelvis_tx"), 0])
+    cycle = {c: np.interp(pct, tt, qq[coords.index(c)]).tolist() for c in tracked(model)}
+    distance = float(qq[i_tx, -1] - qq[i_tx, 0])
     return {
         "format": REFERENCE_FORMAT,
         "version": 1,
@@ -105,7 +106,7 @@ def parse_base_state(raw: Any, source: str, model: Any = None) -> dict[str, np.n
     if not all(v.ndim == 1 and np.all(np.isfinite(v)) for v in state.values()):
         raise InputError(f"reflex: {source} has a bad 'base_state' (non-finite or not vectors)")
     if model is not None:
-        nq, nm = len(model.coordinate_names()), len(model.parameters().muscles)
+        nq, nm = model.layout().nq, model.layout().nm
         if state["q"].size != nq or state["qdot"].size != nq or state["a"].size != nm:
             raise InputError(f"reflex: the 'base_state' of {source} does not fit the model "
                              f"({nq} coordinates, {nm} muscles)")
@@ -123,13 +124,13 @@ def load_reference(path: str | os.PathLike, model: Any) -> dict[str, Any]:
         raise InputError(f"reflex: gait reference file {p} is not valid JSON ({exc})") from None
     if not isinstance(doc, dict) or doc.get("format") != REFERENCE_FORMAT:
         raise InputError(f"reflex: {p} is not a gait reference file (format {REFERENCE_FORMAT!r})")
-    coords = list(model.coordinate_names())
-    muscles = [m.name for m in model.parameters().muscles]
+    coords = model.layout().coordinate_names
+    muscles = list(model.layout().muscles)
     if doc.get("coordinates") != coords or doc.get("muscles") != muscles:
         raise InputError(f"reflex: gait reference {p} was made for another model (coordinates/muscles differ)")
     state = parse_base_state(doc.get("base_state") or {}, f"gait reference {p}", model)
     try:
-        cycle = {c: np.asarray(doc["cycle"][c], dtype=float) for c in TRACKED}
+        cycle = {c: np.asarray(doc["cycle"][c], dtype=float) for c in tracked(model)}
     except (KeyError, TypeError, ValueError) as exc:
         raise InputError(f"reflex: gait reference {p} lacks or has a bad entry ({exc})") from None
     if any(v.shape != (101,) or not np.all(np.isfinite(v)) for v in cycle.values()):

@@ -1,11 +1,15 @@
-"""Forward simulation of gait2d (MuJoCo view) driven by the reflex controller.
+"""Forward simulation of a gait model (its forward view) driven by the reflex controller.
+
+The model is seen through the contract of :mod:`paretogait.interfaces`
+(``model.layout()``, ``model.forward_view()``); no coordinate, body or
+sensor is named here.
 
 :func:`simulate` never raises once the simulation has started: it stops early
 and reports a status instead,
 
 * ``"completed"``: ran the full ``duration``;
-* ``"fall_pelvis_height"``: ``pelvis_ty`` below ``min_pelvis_height`` (m);
-* ``"fall_trunk_angle"``: ``|pelvis_tilt + lumbar_extension|`` above ``max_trunk_angle`` (rad);
+* ``"fall_pelvis_height"``: the floating base's vertical coordinate below ``min_pelvis_height`` (m);
+* ``"fall_trunk_angle"``: ``|base orientation + lumbar|`` above ``max_trunk_angle`` (rad);
 * ``"numerical_nan"``: a non-finite q, qdot or muscle activation (also a non-finite initial state);
 * ``"numerical_warning"``: MuJoCo raised a warning (bad qacc/qpos/qvel, e.g. its
   automatic reset after divergence; contact/constraint buffer full);
@@ -17,7 +21,7 @@ naming the parameter / muscle.
 
 Timing conventions.  At step k the controller reads the state at ``t_k``
 (q, qdot, fibre lengths), the muscle forces of the previous step (the
-:class:`~paretogait_plugins.models.gait2d.mjcf_view.Simulator` computes F at
+forward view's simulator computes F at
 the start of each step) and the contacts, ankle and centre-of-mass positions
 of MuJoCo's last forward pass (the start of the previous step): a lag of one
 step (1-2 ms), small against the 5-20 ms neural delays.  The arrays hold the
@@ -84,31 +88,27 @@ class SimulationResult:
 
 
 def default_initial_state(model: Any, *, speed: float = 1.3) -> dict[str, np.ndarray]:
-    """A mid-stride posture (right leg forward) with the lowest contact sphere on the ground.
+    """The model's ``mid_stride`` posture with the lowest contact point 2 mm above the ground.
 
-    Returns ``{"q", "qdot", "a", "a_torque"}`` in the model's coordinate / muscle order;
-    the pelvis moves forward at ``speed`` (m/s).
+    Returns ``{"q", "qdot", "a", "a_torque"}`` in the layout's coordinate / muscle order;
+    the floating base moves forward at ``speed`` (m/s).
     """
-    P = model.parameters()
-    c = list(P.coordinates)
-    q = np.zeros(len(c))
-    for name, v in {
-        "hip_flexion_r": 0.35,
-        "knee_angle_r": -0.1,
-        "ankle_angle_r": 0.0,
-        "hip_flexion_l": -0.2,
-        "knee_angle_l": -0.3,
-        "ankle_angle_l": -0.1,
-        "lumbar_extension": -0.05,
-    }.items():
-        q[c.index(name)] = v
-    kin = model.casadi_view().functions["kinematics"]
-    sphere_pos = np.asarray(kin(q)[1])
-    radii = np.array([s.radius for s in P.spheres])
-    q[c.index("pelvis_ty")] = -float(np.min(sphere_pos[1] - radii)) + 0.002
-    qdot = np.zeros(len(c))
-    qdot[c.index("pelvis_tx")] = speed
-    return {"q": q, "qdot": qdot, "a": np.full(len(P.muscles), 0.05), "a_torque": np.zeros(len(P.torque_actuators))}
+    lay = model.layout()
+    q = lay.posture("mid_stride")
+    place_on_ground(model, q)
+    qdot = np.zeros(lay.nq)
+    qdot[lay.index(lay.base.forward)] = speed
+    return {"q": q, "qdot": qdot, "a": np.full(lay.nm, 0.05), "a_torque": np.zeros(lay.na)}
+
+
+def place_on_ground(model: Any, q: np.ndarray, clearance: float = 0.002) -> np.ndarray:
+    """Set the base height in ``q`` (in place) so that the lowest contact point is ``clearance`` (m) up."""
+    lay = model.layout()
+    iv = lay.index(lay.base.vertical)
+    q[iv] = 0.0
+    c = model.casadi_view().functions["kinematics"](q=q)["clearance"]
+    q[iv] = -float(np.min(np.asarray(c))) + clearance
+    return q
 
 
 def _initial(state: Mapping[str, Any], nq: int) -> tuple[np.ndarray, np.ndarray, Any, Any]:
@@ -133,7 +133,7 @@ class _Buffers:
         self.ST = np.zeros((n, 2), dtype=np.int64)
 
     def result(self, rs: "ReflexSimulation", steps: int, dt: float, status: str, message: str) -> SimulationResult:
-        i_tx = rs.coordinate_names.index("pelvis_tx")
+        i_tx = rs.i_forward
         Qs = self.Q[:steps]
         distance = float(Qs[-1, i_tx] - Qs[0, i_tx]) if steps else 0.0
         return SimulationResult(
@@ -169,41 +169,37 @@ class ReflexSimulation:
         import casadi as ca
         import mujoco
 
-        from paretogait_plugins.models.gait2d.mjcf_view import MujocoView
-
         if engine not in ENGINES:
             raise ValueError(f"unknown simulation engine {engine!r}; expected one of {list(ENGINES)}")
         self.engine = engine
         self.model = model
-        base = model.mujoco_view()
-        if timestep is None or math.isclose(timestep, base.model.opt.timestep, rel_tol=0, abs_tol=1e-12):
-            self.view = base
-        else:
-            self.view = MujocoView(model.parameters(), model.casadi_view())
-            self.view.model.opt.timestep = float(timestep)
+        self.view = model.forward_view(timestep=timestep)
         self.timestep = float(self.view.model.opt.timestep)
-        P = model.parameters()
-        self.params = P
-        self.coordinate_names = list(P.coordinates)
-        self.muscle_names = [m.name for m in P.muscles]
-        self.torque_names = [a.name for a in P.torque_actuators]
-        nq, nm = len(self.coordinate_names), len(self.muscle_names)
+        lay = model.layout()
+        self.layout = lay
+        self.coordinate_names = lay.coordinate_names
+        self.muscle_names = list(lay.muscles)
+        self.torque_names = list(lay.torque_actuators)
+        nq, nm = lay.nq, lay.nm
         self.nq, self.nm = nq, nm
+        base = lay.base
+        self.i_forward, self.i_vertical = lay.index(base.forward), lay.index(base.vertical)
+        # the trunk angle the fall check reads: base orientation + lumbar extension
+        self.i_trunk = (lay.index(base.orientation), lay.index(lay.joints["lumbar"]))
         m = self.view.model
-        self._qpos_idx = np.array([m.jnt_qposadr[m.joint(c).id] for c in self.view.coordinate_names], dtype=np.intp)
-        self._dof_idx = np.array([m.jnt_dofadr[m.joint(c).id] for c in self.view.coordinate_names], dtype=np.intp)
-        self._ours = np.array([P.coordinate_index(c) for c in self.view.coordinate_names], dtype=np.intp)
-        self._foot = np.array([m.body("foot_r").id, m.body("foot_l").id], dtype=np.intp)
-        self._root = m.body("pelvis").id
-        # geom id -> 0 (right foot) / 1 (left foot) / -1
-        self._geom_side = np.full(m.ngeom, -1, dtype=np.intp)
-        for gid, side in self.view.sphere_side.items():
-            self._geom_side[gid] = 0 if side == "r" else 1
+        qadr, vadr = np.asarray(self.view.qpos_address), np.asarray(self.view.qvel_address)
+        self._ours = np.flatnonzero(qadr >= 0).astype(np.intp)
+        self._qpos_idx = qadr[self._ours].astype(np.intp)
+        self._dof_idx = vadr[self._ours].astype(np.intp)
+        self._foot = np.asarray(self.view.foot_bodies, dtype=np.intp)
+        self._root = int(self.view.root_body)
+        # geom id -> side index (0: the layout's first side) / -1
+        self._geom_side = np.asarray(self.view.contact_geom_side, dtype=np.intp)
         if engine == "python":
             # Normalised fibre lengths lMtilde(q) (rigid tendon: q only), zero-copy CasADi buffer.
             qs = ca.SX.sym("q", nq)
             mf = model.casadi_view().functions["muscle_forces"]
-            lM = mf(qs, ca.DM.zeros(nq), ca.DM.zeros(nm))[1]
+            lM = mf(q=qs, qdot=ca.DM.zeros(nq), a=ca.DM.zeros(nm))["lMtilde"]
             self._lm_fun = ca.Function("lMtilde", [qs], [lM])
             self._q = np.zeros(nq)
             self._lM = np.zeros(nm)
@@ -227,22 +223,18 @@ class ReflexSimulation:
         self._warning_names = {int(w): W(w).name for w in self._warnings}
         self._warnings = np.array(self._warnings, dtype=np.intp)
         if engine == "compiled":
-            from paretogait_plugins.models.gait2d.compiled import CompiledForces
-
-            self._compiled = CompiledForces(P)
-            c = self.coordinate_names
-            qadr = np.zeros(nq, dtype=np.int64)
-            vadr = np.zeros(nq, dtype=np.int64)
-            qadr[self._ours] = self._qpos_idx
-            vadr[self._ours] = self._dof_idx
-            sadr = int(m.sensor_adr[m.sensor("grf_foot_r").id])
-            if int(m.sensor_adr[m.sensor("grf_foot_l").id]) != sadr + 3:
-                raise RuntimeError("gait2d MJCF: foot contact sensors are not adjacent")
+            self._compiled = self.view.compiled_forces()
+            qadr = np.where(qadr >= 0, qadr, 0).astype(np.int64)
+            vadr = np.where(vadr >= 0, vadr, 0).astype(np.int64)
+            sensors = np.asarray(self.view.contact_sensors, dtype=np.int64)
+            sadr = int(sensors[0])
+            if int(sensors[1]) != sadr + 3:
+                raise RuntimeError("forward view: the two foot contact sensors are not adjacent")
             self._idx = np.concatenate(
                 [
                     qadr,
                     vadr,
-                    [c.index("pelvis_tx"), c.index("pelvis_ty"), c.index("pelvis_tilt"), c.index("lumbar_extension")],
+                    [self.i_forward, self.i_vertical, *self.i_trunk],
                     self._foot,
                     [self._root, sadr],
                 ]
@@ -326,8 +318,8 @@ class ReflexSimulation:
             status, message = "numerical_warning", f"MuJoCo warning(s) {names} near step {steps - 1}"
             out.steps = max(steps - 1, 0)
         elif status == "fall_pelvis_height":
-            ty = d.qpos[self._idx[self.coordinate_names.index("pelvis_ty")]]
-            message = f"pelvis_ty {ty:.3f} m < {min_pelvis_height} m"
+            ty = d.qpos[self._idx[self.i_vertical]]
+            message = f"{self.layout.base.vertical} {ty:.3f} m < {min_pelvis_height} m"
         elif status == "fall_trunk_angle":
             message = f"|trunk angle| > {max_trunk_angle} rad at step {steps - 1}"
         elif status == "numerical_nan":
@@ -339,8 +331,7 @@ class ReflexSimulation:
         max_trunk_angle: float, w0: np.ndarray,
     ) -> tuple[str, str]:
         """The NumPy reference loop; keeps ``out.steps`` current, returns ``(status, message)``."""
-        c = self.coordinate_names
-        i_ty, i_tilt, i_lum = c.index("pelvis_ty"), c.index("pelvis_tilt"), c.index("lumbar_extension")
+        i_ty, (i_tilt, i_lum) = self.i_vertical, self.i_trunk
         sim = self.sim
         d = sim.data
         grf = np.zeros((2, 2))
@@ -377,7 +368,7 @@ class ReflexSimulation:
             trunk = qpos[a_tilt] + qpos[a_lum]
             if q_ty < min_pelvis_height:
                 out.steps = k + 1
-                return "fall_pelvis_height", f"pelvis_ty {q_ty:.3f} m < {min_pelvis_height} m"
+                return "fall_pelvis_height", f"{self.layout.base.vertical} {q_ty:.3f} m < {min_pelvis_height} m"
             if abs(trunk) > max_trunk_angle:
                 out.steps = k + 1
                 return "fall_trunk_angle", f"|trunk angle| {abs(trunk):.3f} rad > {max_trunk_angle} rad"
@@ -397,7 +388,9 @@ def simulate(
     controller_options: Mapping[str, Any] | None = None,
     simulation: ReflexSimulation | None = None,
 ) -> tuple[SimulationResult, str]:
-    """Simulate ``model`` (gait2d) under the reflex controller with design vector ``params``.
+    """Simulate ``model`` (a :class:`~paretogait.interfaces.GaitModel`) under the reflex controller.
+
+    ``params`` is the controller's design vector.
 
     ``params``: array in ``ReflexController.space.names`` order, a name -> value
     mapping over the defaults, or ``None`` (defaults).  ``timestep`` (s):
