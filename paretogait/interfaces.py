@@ -234,8 +234,8 @@ class Side:
       cycle is its heel strike).
     * ``coordinates``: role -> coordinate.  Roles and their sign (all rad):
       ``hip`` (flexion positive), ``knee`` (extension positive: 0 straight,
-      flexion negative), ``ankle`` (dorsiflexion positive), ``arm``
-      (shoulder flexion positive); a model declares the roles it has.
+      flexion negative), ``ankle`` (dorsiflexion positive), ``shoulder``
+      (arm flexion positive); a model declares the roles it has.
     * ``muscles``: role -> muscle; the role is the muscle's anatomical group
       (``gluteus_maximus``, ``vasti``...), the vocabulary of reflex
       controllers (Geyer & Herr 2010).
@@ -467,11 +467,13 @@ class ForwardView(Protocol):
       contact force (3 values, world frame, the force the foot exerts; the
       GRF is minus it); ``contact_geom_side``: int array over geoms, the side
       index of each contact geom, -1 for the others.
-    * ``compiled_forces()``: an object whose ``arrays`` the compiled loop
-      passes to the model's compiled force kernel (muscle and passive joint
-      torques ``tau_applied`` (nq), muscle forces ``F`` (N), normalised fibre
-      lengths), equal to the CasADi view's ``muscle_forces`` /
-      ``joint_torques`` (``tau`` without actuators) at any state;
+    * ``compiled_forces()``: the compiled step of the model's own forces: an
+      object whose ``arrays`` the compiled simulation loop passes to the
+      model's force kernel, and whose ``forward_forces(q, qdot, a)`` returns
+      the same step's ``(tau_applied (nq), F (nm, N), lMtilde (nm))`` for one
+      state (layout order): muscle plus passive joint torques, equal to the
+      CasADi view's ``joint_torques`` ``tau`` at ``a_torque = 0``, and ``F``
+      to ``muscle_forces`` (to 1e-9, checked by the conformance suite);
     * ``applied_forces(qpos, qvel, a)``: the same forces, ``(qfrc in MuJoCo
       dof order, F)``, for the readable (non-compiled) loop;
       ``simulator()``: a stepper with ``reset(q, qdot, a, a_torque)``,

@@ -29,6 +29,9 @@ from paretogait import registry
 from paretogait.errors import InputError
 from paretogait.interfaces import (
     FAMILIES,
+    ForwardView,
+    GaitModel,
+    MirrorMap,
     Metric,
     Model,
     Normalization,
@@ -39,10 +42,12 @@ from paretogait.interfaces import (
     Search,
     SignalInfo,
     Solver,
+    check_casadi_view,
 )
 from paretogait.records import Trajectory
 
 __all__ = [
+    "check_contract",
     "PluginContract",
     "ModelContract",
     "ObjectiveContract",
@@ -51,6 +56,76 @@ __all__ = [
     "SearchContract",
     "MetricContract",
 ]
+
+
+#: Signals every :class:`GaitModel` provides (the solvers read them by name).
+GAIT_SIGNALS = ("q", "qdot", "a", "e", "a_torque", "e_torque", "F_muscle", "lMtilde", "tau", "com")
+
+
+def check_contract(model: GaitModel, *, seed: int = 0, rtol: float = 1e-9) -> None:
+    """Assert that ``model`` fulfils the solvers' model contract (:mod:`paretogait.interfaces`).
+
+    The layout's invariants; its signals (sizes, contact channels); the mirror map a
+    signed-permutation involution; the CasADi view's named Functions; and, with the
+    ``mujoco`` capability, the forward view: its address maps, its coordinate maps
+    round-trip, and its compiled forces equal the CasADi view's at random states
+    (relative ``rtol``).
+    """
+    lay = model.layout()
+    lay.check()
+    sig = model.signals()
+    sizes = {"q": lay.nq, "qdot": lay.nq, "tau": lay.nq, "a": lay.nm, "e": lay.nm, "F_muscle": lay.nm,
+             "lMtilde": lay.nm, "a_torque": lay.na, "e_torque": lay.na, "com": 2}
+    for name in GAIT_SIGNALS:
+        assert name in sig, f"a gait model provides signal {name!r}"
+        assert sig[name].size == sizes[name], (name, sig[name].size, sizes[name])
+    assert sig["q"].labels == tuple(lay.coordinate_names)
+    assert sig["a"].labels == tuple(lay.muscles)
+    assert len(lay.sides) == 2, "the gait solvers need two sides"
+    for side in lay.sides:
+        assert sig[side.contact].labels == tuple(lay.contact_channels), side.contact
+    mir = model.mirror
+    assert isinstance(mir, MirrorMap)
+    for name, n in (("q", lay.nq), ("a", lay.nm), ("a_torque", lay.na)):
+        P = np.asarray(mir.matrix(name))
+        assert P.shape == (n, n)
+        np.testing.assert_array_equal(P @ P, np.eye(n), err_msg=f"mirror of {name!r} is not an involution")
+        assert np.all(np.abs(P).sum(axis=1) == 1), f"mirror of {name!r} is not a signed permutation"
+    assert {mir.swap_name(s.contact) for s in lay.sides} == {s.contact for s in lay.sides}
+    if "casadi" not in model.capabilities:
+        return
+    view = model.casadi_view()
+    check_casadi_view(view, lay)
+    if "mujoco" not in model.capabilities:
+        return
+    fv = model.forward_view()
+    assert isinstance(fv, ForwardView)
+    for name in ("qpos_address", "qvel_address"):
+        assert np.asarray(getattr(fv, name)).shape == (lay.nq,), name
+    assert np.asarray(fv.foot_bodies).shape == (len(lay.sides),)
+    assert np.asarray(fv.contact_sensors).shape == (len(lay.sides),)
+    assert np.asarray(fv.contact_geom_side).shape == (fv.model.ngeom,)
+    fns = view.functions
+    compiled = fv.compiled_forces()
+    rng = np.random.default_rng(seed)
+    lo, hi = lay.bounds()
+    for _ in range(5):
+        q = rng.uniform(np.maximum(lo, -0.5), np.minimum(hi, 0.5))
+        qd = rng.uniform(-2.0, 2.0, lay.nq)
+        a = rng.uniform(0.01, 1.0, lay.nm)
+        np.testing.assert_allclose(fv.qpos_to_q(fv.q_to_qpos(q)), q, rtol=0, atol=0)
+        np.testing.assert_allclose(fv.qvel_to_qdot(fv.qdot_to_qvel(qd)), qd, rtol=0, atol=0)
+        tau = np.asarray(fns["joint_torques"](q=q, qdot=qd, a=a, a_torque=np.zeros(lay.na))["tau"]).ravel()
+        mf = fns["muscle_forces"](q=q, qdot=qd, a=a)
+        F, lM = np.asarray(mf["F"]).ravel(), np.asarray(mf["lMtilde"]).ravel()
+        tau_c, F_c, lM_c = (np.asarray(v).ravel() for v in compiled.forward_forces(q, qd, a))
+        scale = max(1.0, float(np.abs(tau).max()))
+        np.testing.assert_allclose(tau_c, tau, rtol=rtol, atol=rtol * scale, err_msg="compiled tau_applied")
+        np.testing.assert_allclose(F_c, F, rtol=rtol, atol=rtol * max(1.0, float(np.abs(F).max())),
+                                   err_msg="compiled F")
+        np.testing.assert_allclose(lM_c, lM, rtol=rtol, atol=rtol, err_msg="compiled lMtilde")
+        qfrc, F_a = fv.applied_forces(fv.q_to_qpos(q), fv.qdot_to_qvel(qd), a)
+        np.testing.assert_allclose(fv.qvel_to_qdot(qfrc), tau, rtol=rtol, atol=rtol * scale)
 
 
 class PluginContract:
@@ -104,6 +179,11 @@ class ModelContract(PluginContract):
     def test_capabilities_declared(self, plugin: Model) -> None:
         assert isinstance(type(plugin).capabilities, frozenset)
         assert all(isinstance(c, str) for c in type(plugin).capabilities)
+
+    def test_gait_model_contract(self, plugin: Model) -> None:
+        if not isinstance(plugin, GaitModel):
+            pytest.skip("not a GaitModel: the solvers' model contract does not apply")
+        check_contract(plugin)
 
     def test_reference_maps_point_at_signals(self, plugin: Model) -> None:
         sig = plugin.signals()
@@ -265,12 +345,10 @@ class SolverContract(PluginContract):
             def _signals(self) -> dict[str, SignalInfo]:
                 return {"x": SignalInfo("x", "1", ("x0",))}
 
-        from paretogait.testing.toy import ToyDistance
+        from paretogait.testing.toy import ToyDistance, ToySum
 
         obj = ToyDistance(anchor=[0.0])
-        from paretogait_plugins.scalarizations.chebyshev import WeightedChebyshev
-
-        problem = Problem(Bare(), [obj, obj], WeightedChebyshev(), Normalization.identity(2))
+        problem = Problem(Bare(), [obj, obj], ToySum(), Normalization.identity(2))
         with pytest.raises(InputError, match="needs a model with"):
             plugin.solve(problem, [0.5, 0.5])
         for bad in ([0.5], [0.7, 0.7], [-0.5, 1.5], [np.nan, 1.0]):

@@ -37,12 +37,14 @@ from paretogait.interfaces import (
     Objective,
     Problem,
     ReferenceMap,
+    Scalarization,
     SignalInfo,
     Solver,
 )
 from paretogait.records import SolveResult, Trajectory
 
 __all__ = [
+    "ToySum",
     "ToyPointModel",
     "ToyDistance",
     "ToyAnalyticSolver",
@@ -107,6 +109,16 @@ class ToyDistance(Objective):
                 f"toy_distance: anchor has {len(self.anchor)} entries, the point has {x.shape[0]}"
             )
         return ca.sumsqr(x - ca.DM(self.anchor))
+
+
+class ToySum(Scalarization):
+    """``sum_i w_i Jn_i``: a scalarisation the core's own test helpers use (no built-in plugin needed)."""
+
+    def __init__(self) -> None:
+        pass
+
+    def _formulate(self, Jn: list[Any], w: list[Any], t: Any) -> tuple[Any, list[Any]]:
+        return sum(wi * ji for wi, ji in zip(w, Jn)), []
 
 
 class ToyAnalyticSolver(Solver):

@@ -189,13 +189,12 @@ def _rigid_standing_pose(model: Gait2D, view) -> np.ndarray:
         return q
 
     def frac(tilt: float) -> float:
-        com, sp, _, _ = view.kinematics(pose(tilt))
-        sp = np.asarray(sp)
+        k = view.kinematics(q=pose(tilt))
+        com, sp = k["com"], np.asarray(k["sphere_pos"])
         return (float(com[0]) - sp[0, 0]) / (sp[0, 1] - sp[0, 0])
 
     q = pose(brentq(lambda t: frac(t) - 0.4, -0.4, 0.4))
-    _, sp, _, _ = view.kinematics(q)
-    sp = np.asarray(sp)
+    sp = np.asarray(view.kinematics(q=q)["sphere_pos"])
     q[c.index("pelvis_ty")] -= min(sp[1, k] - s.radius for k, s in enumerate(P.spheres))
     return q
 
@@ -388,7 +387,7 @@ def test_plugin_rules(model: Gait2D) -> None:
     model.casadi_view()
     clone = pickle.loads(pickle.dumps(model))
     assert not hasattr(clone, "casadi_view_")
-    assert clone.get_params() == {"body_mass": 75.0, "height": 1.75, "parameter_file": None}
+    assert clone.get_params() == {"body_mass": 75.0, "height": 1.75, "parameter_file": None, "name_prefix": ""}
     assert model.capabilities == frozenset({"casadi", "mujoco"})
 
 

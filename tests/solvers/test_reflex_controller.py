@@ -31,9 +31,9 @@ MUSCLES = [f"{b}_{s}" for s in ("r", "l") for b in BASES]
 # the controller's role labels (controller.role_labels), in gait2d's coordinate order
 COORDS = [
     "base_forward", "base_vertical", "base_orientation", "lumbar", "hip_r", "knee_r",
-    "ankle_r", "hip_l", "knee_l", "ankle_l", "arm_r", "arm_l",
+    "ankle_r", "hip_l", "knee_l", "ankle_l", "shoulder_r", "shoulder_l",
 ]
-TORQUES = {"lumbar_extension": "lumbar", "arm_flex_r": "arm_r", "arm_flex_l": "arm_l"}
+TORQUES = {"lumbar_extension": "lumbar", "arm_flex_r": "shoulder_r", "arm_flex_l": "shoulder_l"}
 FMAX = np.linspace(800.0, 5000.0, len(MUSCLES))
 NM, NQ = len(MUSCLES), len(COORDS)
 

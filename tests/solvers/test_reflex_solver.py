@@ -48,9 +48,8 @@ def test_design_vector_names_bounds_and_initial_state(problem):
     x3 = d.vector({"init.knee_angle_l": -0.3, "init.ankle_angle_l": 0.2})
     for xx in (x, x2, x3):  # the lowest contact sphere starts 2 mm above the ground
         q = d.initial_state(xx, 1.3)["q"]
-        pos = np.asarray(problem.model.casadi_view().functions["kinematics"](q)[1])
-        radii = np.array([s.radius for s in problem.model.parameters().spheres])
-        assert np.min(pos[1] - radii) == pytest.approx(0.002, abs=1e-9)
+        clearance = np.asarray(problem.model.casadi_view().functions["kinematics"](q=q)["clearance"])
+        assert clearance.min() == pytest.approx(0.002, abs=1e-9)
     with pytest.raises(ParameterBoundsError, match="init.speed_factor"):
         d.vector({"init.speed_factor": 2.0})
     with pytest.raises(ParameterBoundsError, match="unknown reflex design parameter"):

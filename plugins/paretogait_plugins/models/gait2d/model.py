@@ -144,7 +144,7 @@ class Gait2D(GaitModel):
             )
         except KeyError as exc:
             raise InputError(f"gait2d parameter file {str(self.parameter_path())!r} lacks the entry gait.{exc.args[0]}") from None
-        roles = {"hip": "hip_flexion", "knee": "knee_angle", "ankle": "ankle_angle", "arm": "arm_flex"}
+        roles = {"hip": "hip_flexion", "knee": "knee_angle", "ankle": "ankle_angle", "shoulder": "arm_flex"}
         feet = P.feet()
         sides = tuple(
             Side(

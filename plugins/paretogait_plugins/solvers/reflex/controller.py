@@ -221,7 +221,7 @@ _GLOBAL_SPECS = [
     ParameterSpec("foot_placement.c_d", 0.0, 2.0, 0.0,
                   "late-swing hip target + c_d (x_com - x_ankle of the stance leg) (rad/m)"),
     ParameterSpec("foot_placement.c_v", 0.0, 1.0, 0.0,
-                  "late-swing hip target + c_v (forward pelvis velocity - target speed) (rad s/m)"),
+                  "late-swing hip target + c_v (forward base velocity - target speed) (rad s/m)"),
     ParameterSpec("lumbar.kp", 0.0, 20.0, 3.0, "lumbar actuator P gain (excitation / rad)"),
     ParameterSpec("lumbar.kd", 0.0, 5.0, 0.3, "lumbar actuator D gain (excitation s / rad)"),
     ParameterSpec("lumbar.target", -0.5, 0.5, 0.0, "lumbar joint target (rad)"),
@@ -306,7 +306,7 @@ class ReflexController:
     or directly from the controller's role labels (:func:`role_labels`):
     muscles ``<group>_<r|l>``, coordinates ``base_forward``,
     ``base_orientation``, ``lumbar``, ``hip_<r|l>``, ``knee_<r|l>`` (and
-    ``arm_<r|l>`` for arm actuators); ``r`` is the layout's first side.  ``update`` returns views of
+    ``shoulder_<r|l>`` for arm actuators); ``r`` is the layout's first side.  ``update`` returns views of
     preallocated arrays (``e``, ``e_torque``): copy them to keep them.
     """
 
@@ -470,7 +470,7 @@ class ReflexController:
             self._t_coord[k] = ci[coord]
             if coord == "lumbar":
                 self._t_group.append("lumbar")
-            elif coord in ("arm_r", "arm_l"):
+            elif coord in ("shoulder_r", "shoulder_l"):
                 self._t_group.append("arm")
                 self._t_leg[k] = 0 if coord.endswith("_r") else 1
             else:
