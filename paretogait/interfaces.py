@@ -33,28 +33,28 @@ from paretogait.errors import InputError
 from paretogait.records import SolveResult, Trajectory
 
 __all__ = [
-    "FAMILIES",
-    "Plugin",
-    "SignalInfo",
-    "ReferenceMap",
-    "Model",
-    "Variable",
-    "FloatingBase",
-    "Side",
-    "Layout",
-    "MirrorMap",
-    "CasadiView",
-    "ForwardView",
     "CASADI_FUNCTIONS",
-    "check_casadi_view",
+    "FAMILIES",
+    "CasadiView",
+    "FloatingBase",
+    "ForwardView",
     "GaitModel",
-    "Objective",
-    "Scalarization",
-    "Normalization",
-    "Problem",
-    "Solver",
-    "Search",
+    "Layout",
     "Metric",
+    "MirrorMap",
+    "Model",
+    "Normalization",
+    "Objective",
+    "Plugin",
+    "Problem",
+    "ReferenceMap",
+    "Scalarization",
+    "Search",
+    "Side",
+    "SignalInfo",
+    "Solver",
+    "Variable",
+    "check_casadi_view",
     "check_weights",
 ]
 
@@ -431,7 +431,7 @@ def check_casadi_view(view: Any, layout: Layout) -> None:
     """Raise :class:`ValueError` when ``view`` lacks a Function, input or output of the contract."""
     fns = getattr(view, "functions", None)
     if not isinstance(fns, Mapping):
-        raise ValueError("casadi view: no 'functions' mapping")
+        raise TypeError("casadi view: no 'functions' mapping")
     need = {k: (i, o) for k, (i, o) in CASADI_FUNCTIONS.items()}
     need["contact"] = (need["contact"][0], need["contact"][1] + tuple(s.contact for s in layout.sides))
     for name, (ins, outs) in need.items():
@@ -807,7 +807,7 @@ class Solver(Plugin):
             result = self._solve(problem, w, warm_start=warm_start, seed=seed, normalize=normalize)
         except InputError:
             raise
-        except Exception as exc:  # a failed solve is data
+        except Exception as exc:  # noqa: BLE001 - a failed solve is data
             result = SolveResult.failed(f"{type(exc).__name__}: {exc}", status="exception")
         result.wall_time = time.perf_counter() - start
         if result.state == "COMPLETE":
@@ -863,7 +863,7 @@ class Search(Plugin):
         self.pending_: np.ndarray | None = None
         self._start(self.n_obj_, self.seed_)
 
-    def _start(self, n_obj: int, seed: int) -> None:  # noqa: B027 - optional hook
+    def _start(self, n_obj: int, seed: int) -> None:
         """Initialise the search state (optional)."""
 
     def ask(self) -> np.ndarray:
@@ -895,7 +895,7 @@ class Search(Plugin):
         self.n_told_ += len(W)
         self._tell(W, fitness)
 
-    def _tell(self, W: np.ndarray, fitness: np.ndarray) -> None:  # noqa: B027 - optional hook
+    def _tell(self, W: np.ndarray, fitness: np.ndarray) -> None:
         """Update the search state with the fitness of the asked weights (optional)."""
 
 

@@ -14,6 +14,24 @@ from pathlib import Path
 import pytest
 
 
+@pytest.fixture(scope="session")
+def gait2d():
+    """The gait2d model at its reference subject (75 kg, 1.75 m), views cached for the session.
+
+    Tests must not modify it (its views are shared); build a private ``Gait2D(...)`` to change one.
+    """
+    from paretogait_plugins.models.gait2d import Gait2D
+
+    return Gait2D()
+
+
+@pytest.fixture(scope="session")
+def gait2d_subject():
+    """gait2d scaled to the studies' subject (62 kg, 1.70 m, the mass of Moco's 2D_gait.osim)."""
+    from paretogait_plugins.models.gait2d import Gait2D
+
+    return Gait2D(body_mass=62.0, height=1.70)
+
 
 @pytest.fixture
 def write_study(tmp_path: Path):

@@ -7,6 +7,7 @@ from paretogait.testing.toy import (
     ToyAnalyticSolver,
     ToyDistance,
     ToyPointModel,
+    ToySum,
     chebyshev_two_anchor,
     twin_point,
     twin_reference,
@@ -16,7 +17,9 @@ __all__ = [
     "ToyAnalyticSolver",
     "ToyDistance",
     "ToyPointModel",
+    "ToySum",
     "chebyshev_two_anchor",
+    "shared_data_or_skip",
     "twin_point",
     "twin_reference",
 ]

@@ -31,8 +31,8 @@ from paretogait.interfaces import (
     FAMILIES,
     ForwardView,
     GaitModel,
-    MirrorMap,
     Metric,
+    MirrorMap,
     Model,
     Normalization,
     Objective,
@@ -47,14 +47,14 @@ from paretogait.interfaces import (
 from paretogait.records import Trajectory
 
 __all__ = [
-    "check_contract",
-    "PluginContract",
+    "MetricContract",
     "ModelContract",
     "ObjectiveContract",
+    "PluginContract",
     "ScalarizationContract",
-    "SolverContract",
     "SearchContract",
-    "MetricContract",
+    "SolverContract",
+    "check_contract",
 ]
 
 
@@ -125,6 +125,7 @@ def check_contract(model: GaitModel, *, seed: int = 0, rtol: float = 1e-9) -> No
                                    err_msg="compiled F")
         np.testing.assert_allclose(lM_c, lM, rtol=rtol, atol=rtol, err_msg="compiled lMtilde")
         qfrc, F_a = fv.applied_forces(fv.q_to_qpos(q), fv.qdot_to_qvel(qd), a)
+        np.testing.assert_allclose(F_a, F, rtol=rtol, atol=rtol * max(1.0, float(np.abs(F).max())))
         np.testing.assert_allclose(fv.qvel_to_qdot(qfrc), tau, rtol=rtol, atol=rtol * scale)
 
 
@@ -274,7 +275,7 @@ class ScalarizationContract(PluginContract):
         w = ca.SX.sym("w", 3)
         J = [ca.SX.sym(f"j{i}") for i in range(3)]
         t = ca.SX.sym("t") if type(plugin).uses_epigraph else None
-        obj, cons = plugin.formulate(J, w, t)
+        obj, _cons = plugin.formulate(J, w, t)
         assert obj.shape == (1, 1)
 
     def test_wrong_number_of_weights(self, plugin: Scalarization) -> None:

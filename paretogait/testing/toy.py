@@ -44,10 +44,10 @@ from paretogait.interfaces import (
 from paretogait.records import SolveResult, Trajectory
 
 __all__ = [
-    "ToySum",
-    "ToyPointModel",
-    "ToyDistance",
     "ToyAnalyticSolver",
+    "ToyDistance",
+    "ToyPointModel",
+    "ToySum",
     "chebyshev_two_anchor",
     "twin_point",
     "twin_reference",
@@ -244,7 +244,7 @@ def twin_point(w: Sequence[float], anchors: Sequence[Sequence[float]], *,
     a = np.asarray(anchors, dtype=float)
     if a.ndim != 2 or len(a) < 1:
         raise InputError(f"anchors must be a list of points; got {anchors!r}")
-    n_obj, dim = a.shape
+    _n_obj, dim = a.shape
     A = ((a[:, None, :] - a[None, :, :]) ** 2).sum(axis=2)
     model = ToyPointModel(dim=dim)
     model.plugin_name = "toy_point"

@@ -15,14 +15,14 @@ import re
 from pathlib import Path
 
 import numpy as np
-import pytest
-
 import paretogait_plugins.solvers as solvers_pkg
+import pytest
+from paretogait_plugins.models.gait2d import Gait2D
+
 from paretogait import load_study_file, paths
 from paretogait.interfaces import Normalization, Problem
 from paretogait.runner import build_study
 from paretogait.testing.conformance import check_contract
-from paretogait_plugins.models.gait2d import Gait2D
 
 PREFIX = "zz_"
 SOLVER_DIR = Path(solvers_pkg.__file__).parent

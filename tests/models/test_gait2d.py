@@ -18,8 +18,8 @@ from paretogait_plugins.models.gait2d import Gait2D  # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def model() -> Gait2D:
-    return Gait2D()
+def model(gait2d) -> Gait2D:
+    return gait2d
 
 
 @pytest.fixture(scope="module")

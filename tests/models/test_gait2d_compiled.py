@@ -10,8 +10,8 @@ from paretogait_plugins.models.gait2d.compiled import CompiledForces
 
 
 @pytest.fixture(scope="module")
-def model():
-    return Gait2D()
+def model(gait2d):
+    return gait2d
 
 
 @pytest.fixture(scope="module")

@@ -15,8 +15,8 @@ from paretogait_plugins.solvers.collocation.cycle import (
 
 
 @pytest.fixture(scope="module")
-def model() -> Gait2D:
-    return Gait2D()
+def model(gait2d) -> Gait2D:
+    return gait2d
 
 
 def test_mirror_swaps_sides_and_shifts_forward_position(model: Gait2D) -> None:

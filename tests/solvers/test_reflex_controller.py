@@ -248,12 +248,6 @@ def test_uncovered_muscle_error_names_it():
 
 
 # ------------------------------------------------------------------ simulation
-@pytest.fixture(scope="module")
-def gait2d():
-    from paretogait_plugins.models.gait2d import Gait2D
-
-    return Gait2D()
-
 
 @pytest.fixture(scope="module")
 def rsim(gait2d):

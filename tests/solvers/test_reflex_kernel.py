@@ -11,11 +11,6 @@ from paretogait_plugins.solvers.reflex.kernel import controller_arrays, controll
 from paretogait_plugins.solvers.reflex.simulate import ReflexSimulation, default_initial_state
 
 
-@pytest.fixture(scope="module")
-def gait2d():
-    return Gait2D()
-
-
 def test_controller_step_equals_reference_controller_on_random_sensor_streams(gait2d):
     rng = np.random.default_rng(3)
     ref = ReflexController.for_model(gait2d, timestep=0.001, target_speed=1.3)

@@ -30,8 +30,8 @@ ROOT = paths.project_root()
 
 
 @pytest.fixture(scope="module")
-def model():
-    return Gait2D(body_mass=62.0, height=1.70)
+def model(gait2d_subject):
+    return gait2d_subject
 
 
 def half_cycle(model, T=0.3, v=3.0, n=31):

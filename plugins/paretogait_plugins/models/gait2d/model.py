@@ -7,7 +7,15 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 from paretogait.errors import InputError
-from paretogait.interfaces import FloatingBase, GaitModel, Layout, ReferenceMap, SignalInfo, Side, Variable
+from paretogait.interfaces import (
+    FloatingBase,
+    GaitModel,
+    Layout,
+    ReferenceMap,
+    Side,
+    SignalInfo,
+    Variable,
+)
 
 from .mirror import Mirror
 from .parameters import (

@@ -33,17 +33,17 @@ import numpy as np
 from paretogait.errors import InputError
 
 __all__ = [
+    "COORDINATES",
+    "SIDES",
     "Body",
-    "Sphere",
-    "PathPoint",
     "Muscle",
-    "TorqueActuator",
     "Parameters",
+    "PathPoint",
+    "Sphere",
+    "TorqueActuator",
     "load_parameters",
     "read_toml",
     "with_prefix",
-    "COORDINATES",
-    "SIDES",
 ]
 
 SIDES = ("r", "l")

@@ -16,7 +16,7 @@ import numpy as np
 
 from paretogait.records import Trajectory
 
-__all__ = ["half_cycle_signals", "full_cycle", "build_trajectory", "gait_events"]
+__all__ = ["build_trajectory", "full_cycle", "gait_events", "half_cycle_signals"]
 
 
 def drifting(model: Any) -> set[tuple[str, str]]:

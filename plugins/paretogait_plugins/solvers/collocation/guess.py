@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["standing_height", "initial_guess", "GUESSES"]
+__all__ = ["GUESSES", "initial_guess", "standing_height"]
 
 GUESSES = ("standing", "random", "reference")
 

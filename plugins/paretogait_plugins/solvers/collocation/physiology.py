@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["gait_figures", "walking_checks", "running_checks"]
+__all__ = ["gait_figures", "running_checks", "walking_checks"]
 
 
 def gait_figures(model: Any, traj: Any, threshold: float = 20.0) -> dict[str, Any]:

@@ -34,8 +34,14 @@ import numpy as np
 
 from paretogait.errors import InputError, ParetogaitError
 
-__all__ = ["REFERENCE_FORMAT", "tracked", "reference_from_trajectory", "load_reference", "save_reference",
-           "parse_base_state"]
+__all__ = [
+    "REFERENCE_FORMAT",
+    "load_reference",
+    "parse_base_state",
+    "reference_from_trajectory",
+    "save_reference",
+    "tracked",
+]
 
 REFERENCE_FORMAT = "paretogait-gait-reference"
 
