@@ -49,14 +49,18 @@ def test_model_folder_loads_and_steps(folder) -> None:
     if "mujoco" in model.capabilities:
         import mujoco
 
-        mv = model.mujoco_view()
-        sim = mv.simulator()
-        q0 = np.zeros(len(model.coordinate_names()))
-        q0[model.coordinate_names().index("pelvis_ty")] = 1.0
+        from paretogait.testing.conformance import check_contract
+
+        check_contract(model)
+        lay = model.layout()
+        fv = model.forward_view()
+        sim = fv.simulator()
+        q0 = np.zeros(lay.nq)
+        q0[lay.index(lay.base.vertical)] = 1.0
         sim.reset(q0)
-        e = np.full(len(model.muscle_names()), 0.05)
+        e = np.full(lay.nm, 0.05)
         for _ in range(200):
-            sim.step(e, np.zeros(mv.model.nu))
+            sim.step(e, np.zeros(fv.model.nu))
         assert np.all(np.isfinite(sim.data.qpos)) and np.all(np.isfinite(sim.a))
-        assert sim.data.time == pytest.approx(200 * mv.model.opt.timestep)
-        mujoco.mj_forward(mv.model, sim.data)
+        assert sim.data.time == pytest.approx(200 * fv.model.opt.timestep)
+        mujoco.mj_forward(fv.model, sim.data)

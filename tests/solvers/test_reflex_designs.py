@@ -21,6 +21,8 @@ from paretogait_plugins.solvers.reflex.fitness import Evaluator
 from paretogait_plugins.solvers.reflex.record import gait_figures
 
 ROOT = paths.project_root()
+#: design regressions: 10 s simulations of every stored design (a few seconds in all, more under load)
+pytestmark = pytest.mark.slow
 
 
 def simulate_design(study: str, design: str, speed: float | None = None):
