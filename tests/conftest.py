@@ -1,4 +1,5 @@
-"""Shared fixtures: study files written into a temporary folder."""
+"""Shared fixtures: the gait2d models, study files written into a temporary folder, the toy study text
+(its body, ``TOY_PROBLEM``, and the smallest study, ``TOY_STUDY``, are defined once in paretogait.testing.toy)."""
 
 from __future__ import annotations
 
@@ -12,6 +13,8 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 from pathlib import Path
 
 import pytest
+
+from paretogait.testing.toy import TOY_PROBLEM
 
 
 @pytest.fixture(scope="session")
@@ -49,18 +52,7 @@ TOY_TWO = """
 [study]
 name = "toy2"
 seed = 3
-
-[model]
-name = "toy_point"
-
-[[objectives]]
-name = "toy_distance"
-anchor = [0.0, 0.0]
-
-[[objectives]]
-name = "toy_distance"
-anchor = [1.0, 0.0]
-
+""" + TOY_PROBLEM + """
 [solver]
 name = "toy_analytic"
 {solver_extra}

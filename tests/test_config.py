@@ -17,28 +17,11 @@ from paretogait.config import (
     parse_study,
 )
 from paretogait.errors import ConfigError
+from paretogait.testing.toy import TOY_STUDY
 
 QUICKSTART = paths.project_root() / "studies" / "quickstart.toml"
 
-MINIMAL = """
-[model]
-name = "toy_point"
-
-[[objectives]]
-name = "toy_distance"
-anchor = [0.0, 0.0]
-
-[[objectives]]
-name = "toy_distance"
-anchor = [1.0, 0.0]
-
-[solver]
-name = "toy_analytic"
-
-[search]
-name = "lattice"
-divisions = 4
-"""
+MINIMAL = TOY_STUDY  # defined once, in paretogait.testing.toy
 
 
 def config_error(text: str) -> str:

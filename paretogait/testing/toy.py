@@ -44,6 +44,8 @@ from paretogait.interfaces import (
 from paretogait.records import SolveResult, Trajectory
 
 __all__ = [
+    "TOY_PROBLEM",
+    "TOY_STUDY",
     "ToyAnalyticSolver",
     "ToyDistance",
     "ToyPointModel",
@@ -52,6 +54,32 @@ __all__ = [
     "twin_point",
     "twin_reference",
 ]
+
+
+#: The two-anchor toy problem of a study file (model and objectives): the body
+#: that the test suite's toy study texts share (``tests/conftest.py``).
+TOY_PROBLEM = """
+[model]
+name = "toy_point"
+
+[[objectives]]
+name = "toy_distance"
+anchor = [0.0, 0.0]
+
+[[objectives]]
+name = "toy_distance"
+anchor = [1.0, 0.0]
+"""
+
+#: The smallest complete toy study: :data:`TOY_PROBLEM`, the analytic solver, a lattice search.
+TOY_STUDY = TOY_PROBLEM + """
+[solver]
+name = "toy_analytic"
+
+[search]
+name = "lattice"
+divisions = 4
+"""
 
 
 class ToyPointModel(Model):
