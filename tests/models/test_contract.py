@@ -53,6 +53,13 @@ def test_gait2d_and_its_renamed_variant_fulfil_the_contract(model) -> None:
     assert lay.weight == pytest.approx(62.0 * 9.81)
 
 
+def test_bad_prefix_is_named() -> None:
+    from paretogait.errors import InputError
+
+    with pytest.raises(InputError, match="name_prefix"):
+        Gait2D(name_prefix="a b").layout()
+
+
 def test_renamed_variant_only_renames() -> None:
     a, b = Gait2D(name_prefix=""), Gait2D(name_prefix=PREFIX)
     assert b.layout().coordinate_names == [PREFIX + c for c in a.layout().coordinate_names]

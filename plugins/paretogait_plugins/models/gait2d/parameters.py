@@ -251,6 +251,8 @@ def load_parameters(path: str | Path, *, body_mass: float, height: float, prefix
     for what, value in (("body_mass", body_mass), ("height", height)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
             raise InputError(f"The {what!r} parameter of gait2d must be > 0; got {value!r}")
+    if not (isinstance(prefix, str) and (prefix == "" or prefix.replace("_", "").isalnum())):
+        raise InputError(f"The 'name_prefix' parameter of gait2d must be letters, digits and '_'; got {prefix!r}")
     raw = read_toml(path)
     try:
         return with_prefix(_build(raw, float(body_mass), float(height), str(path)), prefix)
