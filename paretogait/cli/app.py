@@ -50,10 +50,24 @@ def root(
 
 
 def _register() -> None:
+    import warnings
+    from importlib.metadata import entry_points
+
     from paretogait.cli import plugins, study
 
     app.add_typer(plugins.app, name="plugins")
     app.add_typer(study.app, name="study")
+    # command groups of installed plugin packages (``[project.entry-points."paretogait.cli"]``,
+    # e.g. ``reflex``): the core names none of them
+    for ep in entry_points(group="paretogait.cli"):
+        if ep.name in ("plugins", "study"):
+            continue
+        try:
+            sub = ep.load()
+        except Exception as exc:  # noqa: BLE001 - a broken plugin must not break the CLI
+            warnings.warn(f"paretogait CLI group {ep.name!r} failed to load: {exc}", stacklevel=1)
+            continue
+        app.add_typer(sub, name=ep.name)
 
 
 _register()

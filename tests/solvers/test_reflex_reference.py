@@ -163,7 +163,7 @@ def test_reference_cli_bad_input_is_a_one_line_error(tmp_path, capsys):
     from paretogait_plugins.solvers.reflex import reference
 
     study = str(ROOT / "studies" / "running_collocation.toml")
-    assert reference.main([study, "--out", str(tmp_path / "r.json"), "--utopia", "0", "0", "0", "0"]) == 2
+    assert reference.main([study, "--out", str(tmp_path / "r.json"), "--utopia", "0,0,0,0"]) == 2
     assert "--utopia and --nadir go together" in capsys.readouterr().err
     assert reference.main([str(tmp_path / "missing.toml"), "--out", str(tmp_path / "r.json")]) == 2
     assert capsys.readouterr().err.startswith("error: ")

@@ -18,12 +18,11 @@ which the upper level compares against) gives CMA-ES a start and a shape:
 Files: JSON, ``{"format": "paretogait-gait-reference", "version": 1,
 "coordinates": [...], "base_state": {...}, "cycle": {coordinate: [101]},
 "speed", "cycle_duration", provenance...}``, written by
-``python -m paretogait_plugins.solvers.reflex.reference STUDY --out FILE``.
+``paretogait reflex reference STUDY --out FILE``.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import sys
@@ -145,20 +144,21 @@ def load_reference(path: str | os.PathLike, model: Any) -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Solve a collocation study's first weight vector and write its gait reference."""
+    """``python -m paretogait_plugins.solvers.reflex.reference ARGS``: the same as ``paretogait reflex reference ARGS``."""
+    from .cli import invoke
+
+    return invoke(["reference", *(sys.argv[1:] if argv is None else argv)])
+
+
+def run(args: Any, argv: list[str]) -> int:
+    """Solve a collocation study's first weight vector and write its gait reference (``args``: the
+    options of ``paretogait reflex reference`` by name); returns the exit code."""
     import platform
     import shlex
 
     from paretogait.config import NormalizationSection, load_study_file
     from paretogait.runner import build_study
 
-    ap = argparse.ArgumentParser(description=main.__doc__)
-    ap.add_argument("study", type=Path, help="a collocation study (e.g. studies/running_collocation.toml)")
-    ap.add_argument("--out", type=Path, required=True)
-    ap.add_argument("--utopia", type=float, nargs="+", default=None,
-                    help="fixed normalisation (instead of the study's, e.g. when it needs anchor solves)")
-    ap.add_argument("--nadir", type=float, nargs="+", default=None)
-    args = ap.parse_args(argv)
     try:
         spec = load_study_file(args.study)
         if (args.utopia is None) != (args.nadir is None):
@@ -178,8 +178,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     save_reference(
         args.out, ref, study=str(args.study), weights=w.tolist(), solver_message=str(res.message),
-        command="python -m paretogait_plugins.solvers.reflex.reference "
-                + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:])),
+        command="paretogait reflex reference " + " ".join(shlex.quote(a) for a in argv),
         machine=f"{platform.machine()} {os.cpu_count()} cores, Python {platform.python_version()}",
     )
     print(f"wrote {args.out}: {ref['speed']:.3f} m/s, cycle {ref['cycle_duration']:.3f} s")

@@ -1,8 +1,10 @@
-"""Optimise and store a reflex design for a study: ``python -m paretogait_plugins.solvers.reflex.train``.
+"""Optimise and store a reflex design for a study: ``paretogait reflex train`` (``--help`` lists the options).
 
-    python -m paretogait_plugins.solvers.reflex.train studies/walking_reflex.toml \\
+    paretogait reflex train studies/walking_reflex.toml \\
         --out data/reflex/walking_1.3.json [--initial FILE] [--generations 600] \\
         [--workers 2] [--seed 0] [--checkpoint FILE] [--until-criterion]
+
+(``python -m paretogait_plugins.solvers.reflex.train`` takes the same arguments.)
 
 Builds the study (model, objectives, scalarisation, normalisation and the
 ``reflex`` solver's fitness settings), runs CMA-ES (:func:`.optimize.optimize`)
@@ -20,18 +22,29 @@ this way; each file records its command and the design it started from.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import os
 import platform
 import shlex
 import sys
-from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 
 def main(argv: list[str] | None = None) -> int:
+    """``python -m paretogait_plugins.solvers.reflex.train ARGS``: the same as ``paretogait reflex train ARGS``."""
+    from .cli import invoke
+
+    return invoke(["train", *(sys.argv[1:] if argv is None else argv)])
+
+
+def run(args: Any, argv: list[str]) -> int:
+    """Train with the options of ``paretogait reflex train`` (``args``: their values by name).
+
+    Returns the exit code (2 with a one-line error on bad input); ``argv`` is
+    recorded in the design file as its command.
+    """
     from paretogait.config import load_study_file
     from paretogait.errors import InputError, ParetogaitError
     from paretogait.runner import build_study
@@ -40,28 +53,6 @@ def main(argv: list[str] | None = None) -> int:
     from .reference import load_reference
     from .solver import ReflexSolver, design_base_state, design_speed, load_design, save_design
 
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("study", type=Path)
-    ap.add_argument("--out", type=Path, required=True)
-    ap.add_argument("--initial", default=None, help="design file to start from (default: the controller defaults)")
-    ap.add_argument("--generations", type=int, default=600)
-    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--sigma0", type=float, default=None, help="default: the study's solver sigma0 x 2")
-    ap.add_argument("--checkpoint", type=Path, default=None)
-    ap.add_argument("--until-criterion", action="store_true")
-    ap.add_argument("--elitist", action="store_true", help="keep the best design in the population (CMA_elitist)")
-    ap.add_argument("--popsize", type=int, default=None, help="default: the study's solver popsize")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="override a reflex solver setting of the study (a number), e.g. limit_penalty=1")
-    ap.add_argument("--speed", type=float, default=None,
-                    help="target speed instead of the study's (a stage of a speed curriculum)")
-    ap.add_argument("--reference", default=None,
-                    help="gait reference file (reference.py): start from its heel-strike state "
-                         "(default: the --initial design's base state, else the mid-stride posture)")
-    ap.add_argument("--track-weight", type=float, default=0.0,
-                    help="weight of the tracking term (RMS rad from the --reference cycle); 0: off")
-    args = ap.parse_args(argv)
     try:
         # the study's own initial design may be the file being produced: start from --initial instead
         overrides: dict = {"initial": ""}
@@ -142,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
         wall_time_s=round(res.wall_time, 1), initial=args.initial or "controller defaults",
         reference=args.reference, track_weight=args.track_weight,
         base_state=None if base is None else {k: np.asarray(v).tolist() for k, v in base.items()},
-        command="python -m paretogait_plugins.solvers.reflex.train " + " ".join(shlex.quote(a) for a in (argv or sys.argv[1:])),
+        command="paretogait reflex train " + " ".join(shlex.quote(a) for a in argv),
         machine=f"{platform.machine()} {os.cpu_count()} cores, Python {platform.python_version()}",
     )
     print(f"wrote {args.out}")
