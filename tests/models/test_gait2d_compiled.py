@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from paretogait_plugins.models.gait2d import Gait2D
 from paretogait_plugins.models.gait2d.compiled import CompiledForces
 
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from paretogait_plugins.models.gait2d import Gait2D
 from paretogait_plugins.solvers.reflex import ReflexController, simulate
 from paretogait_plugins.solvers.reflex.kernel import controller_arrays, controller_step
 from paretogait_plugins.solvers.reflex.simulate import ReflexSimulation, default_initial_state

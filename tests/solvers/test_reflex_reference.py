@@ -12,7 +12,6 @@ import pytest
 from paretogait import paths
 from paretogait.errors import InputError
 from paretogait.interfaces import Normalization, Problem
-from paretogait_plugins.models.gait2d import Gait2D
 from paretogait_plugins.objectives.metabolic_rate import MetabolicRate
 from paretogait_plugins.objectives.torque_effort import TorqueEffort
 from paretogait_plugins.scalarizations.weighted_sum import WeightedSum

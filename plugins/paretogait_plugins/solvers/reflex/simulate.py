@@ -186,7 +186,6 @@ class ReflexSimulation:
         self.i_forward, self.i_vertical = lay.index(base.forward), lay.index(base.vertical)
         # the trunk angle the fall check reads: base orientation + lumbar extension
         self.i_trunk = (lay.index(base.orientation), lay.index(lay.joints["lumbar"]))
-        m = self.view.model
         qadr, vadr = np.asarray(self.view.qpos_address), np.asarray(self.view.qvel_address)
         self._ours = np.flatnonzero(qadr >= 0).astype(np.intp)
         self._qpos_idx = qadr[self._ours].astype(np.intp)
