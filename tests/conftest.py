@@ -1,4 +1,5 @@
-"""Shared fixtures: study files written into a temporary folder."""
+"""Shared fixtures: the gait2d models, study files written into a temporary folder, the toy study text
+(its body, ``TOY_PROBLEM``, and the smallest study, ``TOY_STUDY``, are defined once in paretogait.testing.toy)."""
 
 from __future__ import annotations
 
@@ -13,6 +14,26 @@ from pathlib import Path
 
 import pytest
 
+from paretogait.testing.toy import TOY_PROBLEM
+
+
+@pytest.fixture(scope="session")
+def gait2d():
+    """The gait2d model at its reference subject (75 kg, 1.75 m), views cached for the session.
+
+    Tests must not modify it (its views are shared); build a private ``Gait2D(...)`` to change one.
+    """
+    from paretogait_plugins.models.gait2d import Gait2D
+
+    return Gait2D()
+
+
+@pytest.fixture(scope="session")
+def gait2d_subject():
+    """gait2d scaled to the studies' subject (62 kg, 1.70 m, the mass of Moco's 2D_gait.osim)."""
+    from paretogait_plugins.models.gait2d import Gait2D
+
+    return Gait2D(body_mass=62.0, height=1.70)
 
 
 @pytest.fixture
@@ -31,18 +52,7 @@ TOY_TWO = """
 [study]
 name = "toy2"
 seed = 3
-
-[model]
-name = "toy_point"
-
-[[objectives]]
-name = "toy_distance"
-anchor = [0.0, 0.0]
-
-[[objectives]]
-name = "toy_distance"
-anchor = [1.0, 0.0]
-
+""" + TOY_PROBLEM + """
 [solver]
 name = "toy_analytic"
 {solver_extra}

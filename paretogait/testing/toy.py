@@ -38,15 +38,19 @@ from paretogait.interfaces import (
     Objective,
     Problem,
     ReferenceMap,
+    Scalarization,
     SignalInfo,
     Solver,
 )
 from paretogait.records import SolveResult, Trajectory
 
 __all__ = [
+    "TOY_PROBLEM",
+    "TOY_STUDY",
     "ToyAnalyticSolver",
     "ToyDistance",
     "ToyPointModel",
+    "ToySum",
     "chebyshev_two_anchor",
     "twin_point",
     "twin_reference",
@@ -55,6 +59,30 @@ __all__ = [
 
 #: Largest toy dimension (the NLP and its signals grow with it).
 MAX_DIM = 1000
+#: The two-anchor toy problem of a study file (model and objectives): the body
+#: that the test suite's toy study texts share (``tests/conftest.py``).
+TOY_PROBLEM = """
+[model]
+name = "toy_point"
+
+[[objectives]]
+name = "toy_distance"
+anchor = [0.0, 0.0]
+
+[[objectives]]
+name = "toy_distance"
+anchor = [1.0, 0.0]
+"""
+
+#: The smallest complete toy study: :data:`TOY_PROBLEM`, the analytic solver, a lattice search.
+TOY_STUDY = TOY_PROBLEM + """
+[solver]
+name = "toy_analytic"
+
+[search]
+name = "lattice"
+divisions = 4
+"""
 
 
 class ToyPointModel(Model):
@@ -121,6 +149,16 @@ class ToyDistance(Objective):
                 f"toy_distance: anchor has {len(self.anchor)} entries, the point has {x.shape[0]}"
             )
         return ca.sumsqr(x - ca.DM(self.anchor))
+
+
+class ToySum(Scalarization):
+    """``sum_i w_i Jn_i``: a scalarisation the core's own test helpers use (no built-in plugin needed)."""
+
+    def __init__(self) -> None:
+        pass
+
+    def _formulate(self, Jn: list[Any], w: list[Any], t: Any) -> tuple[Any, list[Any]]:
+        return sum(wi * ji for wi, ji in zip(w, Jn)), []
 
 
 class ToyAnalyticSolver(Solver):

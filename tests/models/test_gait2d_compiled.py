@@ -5,13 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from paretogait_plugins.models.gait2d import Gait2D
 from paretogait_plugins.models.gait2d.compiled import CompiledForces
 
 
 @pytest.fixture(scope="module")
-def model():
-    return Gait2D()
+def model(gait2d):
+    return gait2d
 
 
 @pytest.fixture(scope="module")

@@ -5,15 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from paretogait_plugins.models.gait2d import Gait2D
 from paretogait_plugins.solvers.reflex import ReflexController, simulate
 from paretogait_plugins.solvers.reflex.kernel import controller_arrays, controller_step
 from paretogait_plugins.solvers.reflex.simulate import ReflexSimulation, default_initial_state
-
-
-@pytest.fixture(scope="module")
-def gait2d():
-    return Gait2D()
 
 
 def test_controller_step_equals_reference_controller_on_random_sensor_streams(gait2d):

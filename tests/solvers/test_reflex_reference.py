@@ -12,14 +12,13 @@ import pytest
 from paretogait import paths
 from paretogait.errors import InputError
 from paretogait.interfaces import Normalization, Problem
-from paretogait_plugins.models.gait2d import Gait2D
 from paretogait_plugins.objectives.metabolic_rate import MetabolicRate
 from paretogait_plugins.objectives.torque_effort import TorqueEffort
 from paretogait_plugins.scalarizations.weighted_sum import WeightedSum
 from paretogait_plugins.solvers.reflex.design import ReflexDesign
 from paretogait_plugins.solvers.reflex.fitness import TRACK_CAP, Evaluator, FitnessSettings, tracking_error
 from paretogait_plugins.solvers.reflex.reference import (
-    TRACKED,
+    tracked,
     load_reference,
     reference_from_trajectory,
     save_reference,
@@ -30,8 +29,8 @@ ROOT = paths.project_root()
 
 
 @pytest.fixture(scope="module")
-def model():
-    return Gait2D(body_mass=62.0, height=1.70)
+def model(gait2d_subject):
+    return gait2d_subject
 
 
 def half_cycle(model, T=0.3, v=3.0, n=31):
@@ -51,7 +50,7 @@ def test_reference_is_the_half_cycle_then_its_mirror(model):
     ref = reference_from_trajectory(model, tr)
     assert ref["cycle_duration"] == pytest.approx(0.6) and ref["speed"] == pytest.approx(3.0)
     q = tr.signals["q"]
-    for c in TRACKED:
+    for c in tracked(model):
         cyc = np.asarray(ref["cycle"][c])
         assert cyc.shape == (101,)
         assert cyc[0] == pytest.approx(q[coords.index(c), 0])
@@ -67,7 +66,7 @@ def test_reference_files_round_trip_and_bad_files_are_named(model, tmp_path):
     p = tmp_path / "ref.json"
     save_reference(p, reference_from_trajectory(model, half_cycle(model)), study="x")
     ref = load_reference(p, model)
-    assert set(ref["cycle"]) == set(TRACKED) and ref["base_state"]["q"].shape == (len(model.coordinate_names()),)
+    assert set(ref["cycle"]) == set(tracked(model)) and ref["base_state"]["q"].shape == (len(model.coordinate_names()),)
     with pytest.raises(InputError, match="does not exist"):
         load_reference(tmp_path / "nope.json", model)
     (tmp_path / "bad.json").write_text("{")
@@ -108,7 +107,7 @@ def test_tracking_error_is_the_rms_over_the_tracked_angles(model):
     coords = list(model.coordinate_names())
     qc = np.zeros((len(coords), 101))
     traj = SimpleNamespace(cycle={"q": qc}, labels={"q": tuple(coords)})
-    cycle = {c: np.zeros(101) for c in TRACKED}
+    cycle = {c: np.zeros(101) for c in tracked(model)}
     assert tracking_error(traj, cycle) == 0.0
     qc[coords.index("knee_angle_r")] = 0.4  # one of 8 angles off by 0.4 rad
     assert tracking_error(traj, cycle) == pytest.approx(np.sqrt(0.4**2 / 8))
@@ -123,10 +122,10 @@ def test_tracking_term_enters_the_fitness(model):
     x = d.space.default
     w = np.array([0.5, 0.5])
     f0 = Evaluator(problem, plain, d).score(x, w)
-    cycle = {c: np.full(101, 0.3) for c in TRACKED}
-    tracked = Evaluator(problem, replace(plain, track_weight=10.0, track_cycle=cycle), d).score(x, w)
-    assert tracked.time_reached == f0.time_reached
-    extra = tracked.fitness - f0.fitness
+    cycle = {c: np.full(101, 0.3) for c in tracked(model)}
+    scored = Evaluator(problem, replace(plain, track_weight=10.0, track_cycle=cycle), d).score(x, w)
+    assert scored.time_reached == f0.time_reached
+    extra = scored.fitness - f0.fitness
     assert 0.0 < extra <= 10.0 * TRACK_CAP
 
 
@@ -163,7 +162,7 @@ def test_reference_cli_bad_input_is_a_one_line_error(tmp_path, capsys):
     from paretogait_plugins.solvers.reflex import reference
 
     study = str(ROOT / "studies" / "running_collocation.toml")
-    assert reference.main([study, "--out", str(tmp_path / "r.json"), "--utopia", "0", "0", "0", "0"]) == 2
+    assert reference.main([study, "--out", str(tmp_path / "r.json"), "--utopia", "0,0,0,0"]) == 2
     assert "--utopia and --nadir go together" in capsys.readouterr().err
     assert reference.main([str(tmp_path / "missing.toml"), "--out", str(tmp_path / "r.json")]) == 2
     assert capsys.readouterr().err.startswith("error: ")
