@@ -37,6 +37,7 @@ def run(
 
     created: Path | None = None
     new_dirs: list[Path] = []
+    running: Path | None = None  # the study file, once the study is built
     try:
         study = Study.from_file(study_file, out=out, resume=resume, restart_empty=restart_empty)
         if not study.path.exists():
@@ -45,9 +46,12 @@ def run(
             while not parent.exists():
                 new_dirs.append(parent)
                 parent = parent.parent
+        running = study.path
         summary = study.run(progress=False if quiet else None)
     except (ParetogaitError, OSError) as exc:
         message = str(exc) if isinstance(exc, ParetogaitError) else os_error_message(exc)
+        if running is not None and str(running) not in message:
+            message = f"{running}: {message}"  # found while running: name the study file
         if created is not None:
             message += _remove_if_empty(created, new_dirs)
         fail(message)
