@@ -145,7 +145,7 @@ class Collocation(Solver):
             scheme=self.scheme, duration=self.duration_bounds(),
             regularization=self.regularization,
             torque_regularization=self.torque_regularization, x_bounds=xb, u_bounds=ub,
-            x_scale=xs, u_scale=us, symbolic="SX",
+            x_scale=xs, u_scale=us,
         )
         base = {
             "print_time": False,
@@ -162,7 +162,7 @@ class Collocation(Solver):
             "ipopt.hessian_approximation": self.hessian,
             "ipopt.print_timing_statistics": "yes" if self.print_level >= 5 else "no",
         }
-        cold = ca.nlpsol("collocation", "ipopt", tr.nlp, base)
+        cold = ca.nlpsol("collocation", "ipopt", tr.nlp, {**base, **tr.derivatives})
         built = {"tr": tr, "cold": cold, "base": base, "warm": None}
         # a study warm-starts every solve after the first: build that instance
         # now, with the set-up, from the cold instance's derivatives (~2 s)

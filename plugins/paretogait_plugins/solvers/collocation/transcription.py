@@ -34,7 +34,9 @@ import numpy as np
 
 from paretogait.interfaces import Problem
 
-__all__ = ["Transcription", "build_transcription", "SCHEMES"]
+from .nlp import BlockNLP
+
+__all__ = ["SCHEMES", "Transcription", "build_transcription"]
 
 SCHEMES = ("trapezoidal", "hermite_simpson")
 
@@ -66,6 +68,8 @@ class Transcription:
     integral: list[int] = field(default_factory=list)
     #: the per-node Functions of :func:`node_functions` the NLP was built from
     fn: dict[str, Any] = field(default_factory=dict)
+    #: ``nlpsol`` options ``grad_f``, ``jac_g``, ``hess_lag`` (see nlp.py)
+    derivatives: dict[str, Any] = field(default_factory=dict)
 
     @property
     def n_mid(self) -> int:
@@ -175,13 +179,102 @@ def node_functions(problem: Problem) -> dict[str, Any]:
     }
 
 
+def _collocation_blocks(blocks: BlockNLP, fn: dict[str, Any], index: dict[str, slice], *, N: int,
+                        nx: int, nu: int, nq: int, nQ: int, hs: bool, integral: list[int],
+                        x_scale: np.ndarray, u_scale: np.ndarray, n_obj: int) -> None:
+    """The defects and path constraints as node (and midpoint) blocks of ``blocks``.
+
+    A defect is linear in the end points of its interval, so it is the sum of
+    what its two nodes (and its midpoint) contribute: node ``j`` adds to the
+    defects of intervals ``j - 1`` (as their right end, step ``h_{j-1}``) and
+    ``j`` (left end, step ``h_j``), and owns its path residual.  Each node's
+    dynamics, integrands and path residual are thus evaluated, and
+    differentiated, once.  Rows, in order: trapezoidal defects of X, of Q,
+    path at the nodes; Hermite-Simpson midpoint interpolation and Simpson
+    quadrature of X, the same of Q, path at the nodes, path at the midpoints.
+    """
+    import casadi as ca
+
+    def grid(name: str, n: int, cols: int) -> np.ndarray:
+        return np.arange(index[name].start, index[name].stop).reshape(n, cols, order="F")
+
+    def rows(n: int, cols: int) -> np.ndarray:
+        return blocks.rows(n * cols).reshape(n, cols, order="F")
+
+    iX, iU, iQ = grid("X", nx, N + 1), grid("U", nu, N + 1), grid("Q", nQ, N + 1)
+    ih = np.arange(index["h"].start, index["h"].stop)
+    if hs:
+        rmx, rsx = rows(nx, N), rows(nx, N)
+        rmq, rsq = rows(nQ, N), rows(nQ, N)
+    else:
+        rdx, rdq = rows(nx, N), rows(nQ, N)
+    rp = rows(nq, N + 1)
+    rpm = rows(nq, N) if hs else None
+
+    xz = ca.SX.sym("xz", nx)
+    uz = ca.SX.sym("uz", nu)
+    qz = ca.SX.sym("Q", nQ)
+    hp, hn = ca.SX.sym("h_prev"), ca.SX.sym("h_next")
+    p = ca.SX.sym("p", 3 * n_obj)
+    x, u = xz * ca.DM(x_scale), uz * ca.DM(u_scale)
+    F = fn["dynamics"](x, u) / ca.DM(x_scale)  # scaled state rates
+    R = fn["integrands"](x, u)[integral] / p[2 * n_obj :][integral] if nQ else ca.SX(0, 1)
+    path = fn["path"](x, u)
+
+    def right(hk: Any) -> list[Any]:  # this node is the right end of an interval
+        if hs:
+            return [-0.5 * xz + hk / 8 * F, xz - hk / 6 * F, -0.5 * qz + hk / 8 * R, qz - hk / 6 * R]
+        return [xz - hk / 2 * F, qz - hk / 2 * R]
+
+    def left(hk: Any) -> list[Any]:  # the left end
+        if hs:
+            return [-0.5 * xz - hk / 8 * F, -xz - hk / 6 * F, -0.5 * qz - hk / 8 * R, -qz - hk / 6 * R]
+        return [-xz - hk / 2 * F, -qz - hk / 2 * R]
+
+    def defect_rows(k: np.ndarray) -> list[np.ndarray]:
+        if hs:
+            return [rmx[:, k], rsx[:, k], rmq[:, k], rsq[:, k]]
+        return [rdx[:, k], rdq[:, k]]
+
+    # (name, nodes, has a left interval, has a right interval)
+    kinds = [("node_first", np.array([0]), False, True),
+             ("node", np.arange(1, N), True, True),
+             ("node_last", np.array([N]), True, False)]
+    for name, nodes, has_prev, has_next in kinds:
+        if nodes.size == 0:
+            continue
+        zin, out, row = [xz, uz, qz], [], []
+        var = [iX[:, nodes], iU[:, nodes], iQ[:, nodes]]
+        if has_prev:
+            zin.append(hp)
+            var.append(ih[nodes - 1][None, :])
+            out += right(hp)
+            row += defect_rows(nodes - 1)
+        if has_next:
+            zin.append(hn)
+            var.append(ih[nodes][None, :])
+            out += left(hn)
+            row += defect_rows(nodes)
+        out.append(path)
+        row.append(rp[:, nodes])
+        fun = ca.Function(name, [ca.vertcat(*zin), p], [ca.vertcat(*out)], ["z", "p"], ["c"])
+        blocks.add(name, fun, np.vstack(var), np.vstack(row))
+    if hs:
+        iXm, iUm, iQm = grid("Xm", nx, N), grid("Um", nu, N), grid("Qm", nQ, N)
+        hk = ca.SX.sym("h")
+        out = [xz, -4 * hk / 6 * F, qz, -4 * hk / 6 * R, path]
+        fun = ca.Function("midpoint", [ca.vertcat(xz, uz, qz, hk), p], [ca.vertcat(*out)],
+                          ["z", "p"], ["c"])
+        blocks.add("midpoint", fun, np.vstack([iXm, iUm, iQm, ih[None, :]]),
+                   np.vstack([rmx, rsx, rmq, rsq, rpm]))
+
+
 def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, scheme: str,
                         duration: tuple[float, float], regularization: float,
                         torque_regularization: float | None = None,
                         x_bounds: tuple[np.ndarray, np.ndarray],
                         u_bounds: tuple[np.ndarray, np.ndarray],
-                        x_scale: np.ndarray, u_scale: np.ndarray,
-                        symbolic: str = "MX") -> Transcription:
+                        x_scale: np.ndarray, u_scale: np.ndarray) -> Transcription:
     """Build the NLP ``{"x", "p", "f", "g"}`` with its bounds (see the module docstring).
 
     Two choices keep the constraint Jacobian and the Lagrangian Hessian
@@ -222,9 +315,8 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
         index[name] = slice(start, start + size)
         start += size
     n_var = start
-    sym = ca.SX if symbolic == "SX" else ca.MX
-    V = sym.sym("V", n_var)
-    p = sym.sym("p", 3 * n_obj)
+    V = ca.SX.sym("V", n_var)
+    p = ca.SX.sym("p", 3 * n_obj)
     w, utopia, span = p[:n_obj], p[n_obj : 2 * n_obj], p[2 * n_obj :]
     xs, us = ca.DM(x_scale), ca.DM(u_scale)
 
@@ -238,48 +330,25 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
     Q = ca.reshape(V[index["Q"]], nQ, N + 1)
     h = ca.reshape(V[index["h"]], 1, N)
     T = N * h[0]
-    inv_span = 1.0 / span[integral] if nQ else None
 
-    def full_rates(Xc: Any, Uc: Any, cols: int) -> tuple[Any, Any, Any]:
-        """State rates (scaled), accumulator rates and integrands on ``cols`` points."""
-        F = fn["dynamics"].map(cols)(Xc, Uc) * ca.repmat(ca.DM(1.0 / x_scale), 1, cols)
-        L = fn["integrands"].map(cols)(Xc, Uc)
-        R = L[integral, :] * ca.repmat(inv_span, 1, cols) if nQ else None
-        return F, R, L
+    # ------------------------------------------------- collocation blocks
+    # per node (and midpoint) blocks of the defects and path constraints: see
+    # nlp.py and _collocation_blocks; their rows come first in g
+    blocks = BlockNLP(n_var=n_var, n_p=3 * n_obj)
+    _collocation_blocks(blocks, fn, index, N=N, nx=nx, nu=nu, nq=nq, nQ=nQ, hs=hs,
+                        integral=integral, x_scale=np.asarray(x_scale, float),
+                        u_scale=np.asarray(u_scale, float), n_obj=n_obj)
+    n_local = blocks.n_g
 
     g: list[Any] = []
-    lbg: list[np.ndarray] = []
-    ubg: list[np.ndarray] = []
+    lbg: list[np.ndarray] = [np.zeros(n_local)]
+    ubg: list[np.ndarray] = [np.zeros(n_local)]
 
     def eq(expr: Any) -> None:
         g.append(ca.vec(expr))
         lbg.append(np.zeros(expr.numel()))
         ubg.append(np.zeros(expr.numel()))
 
-    Xz = ca.reshape(V[index["X"]], nx, N + 1)  # scaled states
-    Fk, Rk, Lk = full_rates(X, U, N + 1)
-    H = ca.repmat(h, nx, 1)
-    if hs:
-        Xm, Um = states("Xm", N), controls("Um", N)
-        Xmz = ca.reshape(V[index["Xm"]], nx, N)
-        Fm, Rm, _ = full_rates(Xm, Um, N)
-        z0, z1, f0, f1 = Xz[:, :-1], Xz[:, 1:], Fk[:, :-1], Fk[:, 1:]
-        eq(Xmz - (0.5 * (z0 + z1) + H / 8 * (f0 - f1)))
-        eq(z1 - z0 - H / 6 * (f0 + 4 * Fm + f1))
-        if nQ:
-            Qm = ca.reshape(V[index["Qm"]], nQ, N)
-            HQ = ca.repmat(h, nQ, 1)
-            r0, r1 = Rk[:, :-1], Rk[:, 1:]
-            eq(Qm - (0.5 * (Q[:, :-1] + Q[:, 1:]) + HQ / 8 * (r0 - r1)))
-            eq(Q[:, 1:] - Q[:, :-1] - HQ / 6 * (r0 + 4 * Rm + r1))
-        eq(fn["path"].map(N + 1)(X, U))
-        eq(fn["path"].map(N)(Xm, Um))
-    else:
-        eq(Xz[:, 1:] - Xz[:, :-1] - H / 2 * (Fk[:, :-1] + Fk[:, 1:]))
-        if nQ:
-            HQ = ca.repmat(h, nQ, 1)
-            eq(Q[:, 1:] - Q[:, :-1] - HQ / 2 * (Rk[:, :-1] + Rk[:, 1:]))
-        eq(fn["path"].map(N + 1)(X, U))
     if N > 1:
         eq(h[1:] - h[:-1])
 
@@ -301,7 +370,7 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
     J: list[Any] = []
     for i, obj in enumerate(problem.objectives):
         if obj.kind == "terminal":
-            Ji = Lk[i, -1]
+            Ji = fn["integrands"](X[:, N], U[:, N])[i]
             J.append(Ji)
             Jn.append((Ji - utopia[i]) / span[i])
             continue
@@ -322,6 +391,8 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
         Uz = ca.reshape(V[index["U"]], nu, N + 1)
         f = f + (regularization * ca.sumsqr(Uz[:nq, :]) / (nq * (N + 1))
                  + w_torque * ca.sumsqr(Uz[nq + nm :, :]) / (max(na, 1) * (N + 1)))
+    g_global = ca.vertcat(*g)
+    blocks.add_global(V, p, f, g_global, blocks.rows(g_global.numel()))
 
     # ------------------------------------------------------------- bounds
     lbx = np.full(n_var, -np.inf)
@@ -344,11 +415,12 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
     lbx[index["h"]] = duration[0] / N
     ubx[index["h"]] = duration[1] / N
 
-    nlp = {"x": V, "p": p, "f": f, "g": ca.vertcat(*g)}
+    nlp, derivatives = blocks.functions()
     J_function = ca.Function("J", [V, p], [ca.vertcat(*J)], ["V", "p"], ["J"])
     return Transcription(
         nlp=nlp, N=N, scheme=scheme, nq=nq, nm=nm, na=na, nx=nx, nu=nu, n_obj=n_obj,
         epigraph=epigraph, x_scale=np.asarray(x_scale, float), u_scale=np.asarray(u_scale, float),
         lbx=lbx, ubx=ubx, lbg=np.concatenate(lbg), ubg=np.concatenate(ubg), n_var=n_var,
         index=index, J_function=J_function, speed=speed, integral=integral, fn=fn,
+        derivatives=derivatives,
     )
