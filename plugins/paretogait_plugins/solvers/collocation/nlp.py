@@ -41,7 +41,7 @@ class Family:
 
     name: str
     fun: Any
-    var: np.ndarray  # (nz, count) global variable indices, distinct within a column
+    var: np.ndarray  # (nz, count) global variable indices of block k's inputs
     row: np.ndarray  # (nc, count) global constraint rows; -1: output not used
     objective: bool = False  # the global family: output 0 is f, the rest constraint rows
 
@@ -62,13 +62,15 @@ class BlockNLP:
         return out
 
     def add(self, name: str, fun: Any, var: np.ndarray, row: np.ndarray) -> None:
+        """Family ``name``: ``g[row[:, k]] += fun(V[var[:, k]], p)`` for every block ``k``.
+
+        A block may list a variable twice: its derivatives are summed onto the
+        variable (the Hessian is ``S^T H S`` for the block's selection ``S``).
+        """
         var = np.asarray(var, dtype=np.int64).reshape(fun.size1_in(0), -1, order="F")
         row = np.asarray(row, dtype=np.int64).reshape(fun.size1_out(0), -1, order="F")
         if var.shape[1] != row.shape[1]:
             raise ValueError(f"family {name}: {var.shape[1]} variable and {row.shape[1]} row blocks")
-        for k in range(var.shape[1]):
-            if np.unique(var[:, k]).size != var.shape[0]:
-                raise ValueError(f"family {name}: block {k} uses a variable twice")
         self.families.append(Family(name, fun, var, row))
 
     def add_global(self, V: Any, p: Any, f: Any, g: Any, row: np.ndarray) -> None:

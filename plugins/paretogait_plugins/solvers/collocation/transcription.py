@@ -236,29 +236,20 @@ def _collocation_blocks(blocks: BlockNLP, fn: dict[str, Any], index: dict[str, s
             return [rmx[:, k], rsx[:, k], rmq[:, k], rsq[:, k]]
         return [rdx[:, k], rdq[:, k]]
 
-    # (name, nodes, has a left interval, has a right interval)
-    kinds = [("node_first", np.array([0]), False, True),
-             ("node", np.arange(1, N), True, True),
-             ("node_last", np.array([N]), True, False)]
-    for name, nodes, has_prev, has_next in kinds:
-        if nodes.size == 0:
-            continue
-        zin, out, row = [xz, uz, qz], [], []
-        var = [iX[:, nodes], iU[:, nodes], iQ[:, nodes]]
-        if has_prev:
-            zin.append(hp)
-            var.append(ih[nodes - 1][None, :])
-            out += right(hp)
-            row += defect_rows(nodes - 1)
-        if has_next:
-            zin.append(hn)
-            var.append(ih[nodes][None, :])
-            out += left(hn)
-            row += defect_rows(nodes)
-        out.append(path)
-        row.append(rp[:, nodes])
-        fun = ca.Function(name, [ca.vertcat(*zin), p], [ca.vertcat(*out)], ["z", "p"], ["c"])
-        blocks.add(name, fun, np.vstack(var), np.vstack(row))
+    # One function for every node: the first node has no left interval and the
+    # last no right one; their missing contributions go to row -1 (dropped) and
+    # use a neighbouring step variable (with zero multipliers, see nlp.py).
+    nodes = np.arange(N + 1)
+    fun = ca.Function("node", [ca.vertcat(xz, uz, qz, hp, hn), p],
+                      [ca.vertcat(*right(hp), *left(hn), path)], ["z", "p"], ["c"])
+    var = np.vstack([iX, iU, iQ, ih[np.maximum(nodes - 1, 0)][None, :],
+                     ih[np.minimum(nodes, N - 1)][None, :]])
+    none = -np.ones(N + 1, dtype=np.int64)
+    prev = [np.where(nodes > 0, np.pad(r, ((0, 0), (1, 0)))[:, nodes], none)
+            for r in defect_rows(np.arange(N))]
+    nxt = [np.where(nodes < N, np.pad(r, ((0, 0), (0, 1)))[:, nodes], none)
+           for r in defect_rows(np.arange(N))]
+    blocks.add("node", fun, var, np.vstack([*prev, *nxt, rp]))
     if hs:
         iXm, iUm, iQm = grid("Xm", nx, N), grid("Um", nu, N), grid("Qm", nQ, N)
         hk = ca.SX.sym("h")
