@@ -44,6 +44,7 @@ class Family:
     var: np.ndarray  # (nz, count) global variable indices of block k's inputs
     row: np.ndarray  # (nc, count) global constraint rows; -1: output not used
     objective: bool = False  # the global family: output 0 is f, the rest constraint rows
+    compiled: bool = True  # compile its derivatives into the persistent cache (cache.py)
 
 
 @dataclass
@@ -54,6 +55,8 @@ class BlockNLP:
     n_p: int
     n_g: int = 0
     families: list[Family] = field(default_factory=list)
+    #: how each family's derivatives were obtained: "built" (CasADi, now) or "cache"
+    sources: dict[str, str] = field(default_factory=dict)
 
     def rows(self, n: int) -> np.ndarray:
         """Allocate the next ``n`` constraint rows (in order)."""
@@ -86,7 +89,8 @@ class BlockNLP:
         expr = ca.Function("global_full", [V, p], [out])(Vz, p)
         fun = ca.Function("global", [z, p], [expr], ["z", "p"], ["c"])
         rows = np.concatenate([[-1], np.asarray(row, dtype=np.int64).ravel()])
-        fam = Family("global", fun, used.reshape(-1, 1), rows.reshape(-1, 1), objective=True)
+        fam = Family("global", fun, used.reshape(-1, 1), rows.reshape(-1, 1), objective=True,
+                     compiled=False)
         self.families.append(fam)
 
     # ------------------------------------------------------------------ derivatives
@@ -119,6 +123,21 @@ class BlockNLP:
                                       [c[0], ca.densify(ca.gradient(c[0], z))])
         return out
 
+    def _derivatives(self, fam: Family) -> dict[str, Any]:
+        """From the persistent cache (compiled) when there, else built (and compiled for next time)."""
+        from . import cache
+
+        if fam.compiled:
+            d = cache.load(fam.fun)
+            if d is not None:
+                self.sources[fam.name] = "cache"
+                return d
+        d = self._block_derivatives(fam)
+        self.sources[fam.name] = "built"
+        if fam.compiled:
+            cache.store(fam.fun, d)
+        return d
+
     def functions(self) -> tuple[dict[str, Any], dict[str, Any]]:
         """The MX NLP ``{"x", "p", "f", "g"}`` and the ``nlpsol`` options with its derivatives."""
         import casadi as ca
@@ -129,12 +148,13 @@ class BlockNLP:
         lam_f = ca.MX.sym("lam_f")
         lam_g = ca.MX.sym("lam_g", ng)
         lam_ext = ca.vertcat(lam_g, ca.MX.zeros(1, 1))  # row -1 reads 0
-        G = _Sum(ng, 1)
+        G = _Sum(ng, 1)  # g of the NLP (differentiable: CasADi derives nlp_grad from it)
+        G_fast = _Sum(ng, 1)  # the same values, compiled where cached (jac_g's g output)
         J = _Sum(ng, n)
         Hs = _Sum(n, n)
         f = grad = None
         for fam in self.families:
-            d = self._block_derivatives(fam)
+            d = self._derivatives(fam)
             nz, count = fam.var.shape
             Z = ca.reshape(x[fam.var.ravel(order="F").tolist()], nz, count)
 
@@ -143,13 +163,15 @@ class BlockNLP:
 
             rows = fam.row[1:] if fam.objective else fam.row  # (n_g_part, count)
             C = mapped(fam.fun)(Z, p)
+            C_fast = mapped(d["fun"])(Z, p) if "fun" in d else C
             if fam.objective:
                 f, gz = d["grad"](Z, p)
                 grad = ca.densify(ca.MX(ca.Sparsity.triplet(n, 1, fam.var[:, 0].tolist(),
                                                             [0] * nz), gz))
-                C = C[1:]
+                C, C_fast = C[1:], C_fast[1:]
             # g: output i of block k adds to row rows[i, k]
             G.add(ca.vec(C), rows.T.ravel(), np.zeros(rows.size, dtype=np.int64))
+            G_fast.add(ca.vec(C_fast), rows.T.ravel(), np.zeros(rows.size, dtype=np.int64))
             # Jacobian: nonzero e of block k is (rows[jr[e], k], var[jc[e], k])
             jr, jc = d["jac_rows"], d["jac_cols"]
             if jr.size:
@@ -166,10 +188,11 @@ class BlockNLP:
         if f is None:
             raise ValueError("the NLP has no objective: call add_global")
         g = ca.densify(G.matrix())
+        g_fast = ca.densify(G_fast.matrix())
         nlp = {"x": x, "p": p, "f": f, "g": g}
         opts = {
             "grad_f": ca.Function("nlp_grad_f", [x, p], [f, grad], ["x", "p"], ["f", "grad_f_x"]),
-            "jac_g": ca.Function("nlp_jac_g", [x, p], [g, J.matrix()], ["x", "p"],
+            "jac_g": ca.Function("nlp_jac_g", [x, p], [g_fast, J.matrix()], ["x", "p"],
                                  ["g", "jac_g_x"]),
             "hess_lag": ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [Hs.matrix()],
                                     ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]),

@@ -70,6 +70,8 @@ class Transcription:
     fn: dict[str, Any] = field(default_factory=dict)
     #: ``nlpsol`` options ``grad_f``, ``jac_g``, ``hess_lag`` (see nlp.py)
     derivatives: dict[str, Any] = field(default_factory=dict)
+    #: per block family, "built" (derived now) or "cache" (compiled, persistent cache)
+    sources: dict[str, str] = field(default_factory=dict)
 
     @property
     def n_mid(self) -> int:
@@ -413,5 +415,5 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
         epigraph=epigraph, x_scale=np.asarray(x_scale, float), u_scale=np.asarray(u_scale, float),
         lbx=lbx, ubx=ubx, lbg=np.concatenate(lbg), ubg=np.concatenate(ubg), n_var=n_var,
         index=index, J_function=J_function, speed=speed, integral=integral, fn=fn,
-        derivatives=derivatives,
+        derivatives=derivatives, sources=dict(blocks.sources),
     )
