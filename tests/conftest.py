@@ -9,6 +9,9 @@ import textwrap
 # MUMPS and OpenBLAS threads only oversubscribe them (see paretogait.executors).
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
+# No persistent cache (and no background compiler) in tests, except where a
+# test turns it on in a temporary folder (tests/solvers/test_collocation_nlp.py).
+os.environ.setdefault("PARETOGAIT_CACHE", "off")
 from pathlib import Path
 
 import pytest

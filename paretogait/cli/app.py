@@ -50,10 +50,11 @@ def root(
 
 
 def _register() -> None:
-    from paretogait.cli import plugins, study
+    from paretogait.cli import cache, plugins, study
 
     app.add_typer(plugins.app, name="plugins")
     app.add_typer(study.app, name="study")
+    app.add_typer(cache.app, name="cache")
 
 
 _register()

@@ -82,7 +82,7 @@ def load(fun: Any) -> dict[str, Any] | None:
     if not meta_path.is_file() or not so_path.is_file():
         return None
     try:
-        with np.load(meta_path, allow_pickle=False) as z:
+        with open(meta_path, "rb") as fh, np.load(fh, allow_pickle=False) as z:
             meta = json.loads(str(z["meta"]))
             arrays = {k: np.asarray(z[k], dtype=np.int64) for k in _FIELDS}
         if meta.get("key") != key:

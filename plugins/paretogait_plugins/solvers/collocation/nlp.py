@@ -57,6 +57,8 @@ class BlockNLP:
     families: list[Family] = field(default_factory=list)
     #: how each family's derivatives were obtained: "built" (CasADi, now) or "cache"
     sources: dict[str, str] = field(default_factory=dict)
+    #: persistent-cache key of each compiled family (cache.block_key)
+    keys: dict[str, str] = field(default_factory=dict)
 
     def rows(self, n: int) -> np.ndarray:
         """Allocate the next ``n`` constraint rows (in order)."""
@@ -128,6 +130,7 @@ class BlockNLP:
         from . import cache
 
         if fam.compiled:
+            self.keys[fam.name] = cache.block_key(fam.fun)
             d = cache.load(fam.fun)
             if d is not None:
                 self.sources[fam.name] = "cache"

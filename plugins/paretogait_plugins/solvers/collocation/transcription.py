@@ -72,6 +72,8 @@ class Transcription:
     derivatives: dict[str, Any] = field(default_factory=dict)
     #: per block family, "built" (derived now) or "cache" (compiled, persistent cache)
     sources: dict[str, str] = field(default_factory=dict)
+    #: per compiled block family, its persistent-cache key
+    cache_keys: dict[str, str] = field(default_factory=dict)
 
     @property
     def n_mid(self) -> int:
@@ -416,4 +418,5 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
         lbx=lbx, ubx=ubx, lbg=np.concatenate(lbg), ubg=np.concatenate(ubg), n_var=n_var,
         index=index, J_function=J_function, speed=speed, integral=integral, fn=fn,
         derivatives=derivatives, sources=dict(blocks.sources),
+        cache_keys=dict(blocks.keys),
     )
