@@ -1,28 +1,35 @@
 """Cold and warm solve times of the collocation solver on one core (run on demand).
 
     taskset -c 1 env OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
-        python tests/benchmarks/bench_collocation.py [--mesh-intervals 50] [--delta 0.1]
+        python tests/benchmarks/bench_collocation.py [--mesh-intervals 50] [--delta 0.1] \\
+        [--utopia ... --nadir ...] [--no-cache | --cache-dir DIR]
 
-Prints, for the study's walking problem (``studies/walking_collocation.toml``):
+Prints, for the study's walking problem (``studies/walking_collocation.toml``),
+wall and CPU time (``time.process_time``; IPOPT's from CasADi's own
+``t_wall``/``t_proc`` statistics) of:
 
 1. the anchor solves (one weighted-sum solve of each raw objective), time and
-   IPOPT iterations each.  A study needs them once, for its normalisation
-   (they are stored in the study file); they are timed here only because the
-   walking solve needs their utopia and nadir points;
+   IPOPT iterations each, unless ``--utopia``/``--nadir`` are given.  A study
+   needs them once, for its normalisation (they are stored in the study file);
 2. the COLD solve: from reading the study file (``load_study_file`` +
    ``build_study``) to the converged solution, with the study's weights and
-   the anchors' normalisation, the NLP build (transcription and IPOPT set-up,
-   where CasADi computes the SX Hessian) included and split from IPOPT's own
-   time;
-3. the WARM re-solve after a change of the weights by ``--delta`` (w_1 up by
-   delta, w_3..w_n down by delta/(n-2) each: [0.35, 0.25, 0.2, 0.2] from equal
-   weights), warm-started from the cold solution's primal and dual values, as
-   the study runner does from the nearest evaluated weights;
-4. the machine: CPU model, the cores this process may run on, versions.
+   the anchors' normalisation, the NLP build included and split from IPOPT's
+   own time, then the WARM re-solve after a change of the weights by
+   ``--delta`` (w_1 up by delta, w_3..w_n down by delta/(n-2) each: [0.35,
+   0.25, 0.2, 0.2] from equal weights), warm-started from the cold solution's
+   primal and dual values, as the study runner does from the nearest
+   evaluated weights.  By default with an empty persistent cache (a new
+   temporary folder): the node derivatives are evaluated on CasADi's virtual
+   machine while they compile in the background;
+3. (not with ``--no-cache``) the same again after the background compile
+   finished: cold and warm "with the persistent cache", in the same process
+   (worker cache cleared, study file read again), and the relative difference
+   of the two optima.
 
-Targets printed beside the figures: cold < 60 s, warm < 10 s.
+Targets printed beside the figures: cold < 60 s, warm < 10 s (issue 15 asks for
+cold < 15 s with an empty cache, < 12 s with it, warm < 1 s).
 
-``--profile FILE`` wraps the cold solve in cProfile (written to FILE, top
+``--profile FILE`` wraps the first cold solve in cProfile (written to FILE, top
 entries printed); ``--print-level 5`` makes IPOPT print its iterations and its
 timing statistics (function evaluations against IPOPT's internals).
 """
@@ -36,19 +43,19 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-import argparse  # noqa: E402
-import cProfile  # noqa: E402
-import datetime  # noqa: E402
-import glob  # noqa: E402
-import platform  # noqa: E402
-import pstats  # noqa: E402
-import sys  # noqa: E402
-import time  # noqa: E402
-from dataclasses import replace  # noqa: E402
-from pathlib import Path  # noqa: E402
-from typing import Any  # noqa: E402
+import argparse
+import cProfile
+import datetime
+import glob
+import platform
+import pstats
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
 
-import numpy as np  # noqa: E402
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
 TARGET_COLD_S = 60.0
@@ -176,6 +183,94 @@ def anchors(solver: Any, problem: Any, seed: int) -> Any:
     return Normalization(utopia=A.min(axis=0), nadir=A.max(axis=0))
 
 
+def _ipopt(solver_fn: Any) -> dict[str, float]:
+    """IPOPT's own wall and CPU times (CasADi's ``record_time`` statistics) of the last solve."""
+    st = solver_fn.stats()
+    return {k: float(st.get(k, 0.0)) for k in (
+        "t_wall_total", "t_proc_total", "t_proc_nlp_hess_l", "t_proc_nlp_jac_g", "t_proc_nlp_g")}
+
+
+def _wait_for_compiles(folder: Path, timeout: float = 600.0) -> float:
+    """Wait until no background compile of the cache holds a lock; returns the seconds waited."""
+    t = time.perf_counter()
+    while any(folder.rglob("*.lock")) and time.perf_counter() - t < timeout:
+        time.sleep(0.5)
+    return time.perf_counter() - t
+
+
+def cold_and_warm(label: str, study: Path, overrides: dict[str, Any], norm: Any, seed: int,
+                  delta: float, profile: Path | None) -> tuple[dict[str, float], bool]:
+    """One cold solve (file to solution, worker cache cleared) and one warm re-solve."""
+    from paretogait.cache import clear_worker_cache
+    from paretogait.runner import weight_seed
+
+    clear_worker_cache()  # the NLP build is part of a cold solve
+    # under --profile, the load and the NLP build are profiled too (their many
+    # Python calls make the profiler cost something there, so not by default)
+    build_prof = cProfile.Profile() if profile else None
+    t0, c0 = time.perf_counter(), time.process_time()
+    if build_prof:
+        build_prof.enable()
+    b = load(study, overrides)
+    b.problem.normalization = norm
+    t1, c1 = time.perf_counter(), time.process_time()
+    tr = b.solver.transcription(b.problem)  # transcription + nlpsol
+    if build_prof:
+        build_prof.disable()
+    t2, c2 = time.perf_counter(), time.process_time()
+    n = b.n_obj
+    w0 = np.asarray(b.spec.search.params.get("weights", [[1.0 / n] * n])[0], dtype=float)
+    cold, _split, solve_prof = profiled_solve(b.solver, b.problem, w0, seed=weight_seed(seed, w0))
+    t3, c3 = time.perf_counter(), time.process_time()
+    ip = _ipopt(b.solver._cached(b.problem)["cold"])
+    it = max(cold.iterations, 1)
+    print(f"\n{label}: COLD solve, w = {w0.tolist()}, {b.spec.scalarization.name}, "
+          f"N = {tr.N} {tr.scheme}, n_var {tr.n_var}, n_g {tr.lbg.size}, "
+          f"node derivatives: {tr.sources.get('node', '?')}")
+    print(f"  {'':<30} {'wall':>8} {'CPU':>8}")
+    print(f"  {'total (file to solution)':<30} {t3 - t0:7.2f}s {c3 - c0:7.2f}s  {cold.iterations:4d} it"
+          f"  {cold.status}  {_target(t3 - t0, TARGET_COLD_S)}")
+    print(f"  {'  load + build_study':<30} {t1 - t0:7.2f}s {c1 - c0:7.2f}s")
+    print(f"  {'  NLP build (set-up)':<30} {t2 - t1:7.2f}s {c2 - c1:7.2f}s")
+    print(f"  {'  IPOPT':<30} {ip['t_wall_total']:7.2f}s {ip['t_proc_total']:7.2f}s  "
+          f"({1e3 * ip['t_proc_total'] / it:.0f} ms CPU per iteration; Hessian "
+          f"{ip['t_proc_nlp_hess_l']:.2f} s, Jacobian {ip['t_proc_nlp_jac_g']:.2f} s, "
+          f"g {ip['t_proc_nlp_g']:.2f} s)")
+    print(f"  {'  guess + trajectory (Python)':<30} {t3 - t2 - ip['t_wall_total']:7.2f}s")
+    fig = {"cold_wall": t3 - t0, "cold_cpu": c3 - c0, "build_wall": t2 - t1, "build_cpu": c2 - c1,
+           "load_wall": t1 - t0, "ipopt_wall": ip["t_wall_total"], "ipopt_cpu": ip["t_proc_total"],
+           "it": cold.iterations}
+    if cold.state != "COMPLETE":
+        print(f"cold solve failed: {cold.message}")
+        return fig, False
+    print(f"  F {np.asarray(cold.F).tolist()}")
+    print(f"  F_norm {np.round(cold.F_norm, 4).tolist()}, "
+          f"half cycle {cold.info.get('half_cycle_duration', float('nan')):.3f} s")
+    fig["F"] = np.asarray(cold.F, dtype=float)
+
+    w1 = changed_weights(w0, delta)
+    tw, cw = time.perf_counter(), time.process_time()
+    warm, _wsplit, _ = profiled_solve(b.solver, b.problem, w1, warm_start=cold,
+                                     seed=weight_seed(seed, w1))
+    tw, cw = time.perf_counter() - tw, time.process_time() - cw
+    wip = _ipopt(b.solver._cached(b.problem)["warm"])
+    print(f"  WARM re-solve, w = {np.round(w1, 6).tolist()} (change {delta}), from the cold solution")
+    print(f"  {'total':<30} {tw:7.2f}s {cw:7.2f}s  {warm.iterations:4d} it  {warm.status}  "
+          f"{_target(tw, TARGET_WARM_S)}")
+    print(f"  {'  IPOPT':<30} {wip['t_wall_total']:7.2f}s {wip['t_proc_total']:7.2f}s")
+    if warm.state == "COMPLETE":
+        print(f"  F_norm {np.round(warm.F_norm, 4).tolist()}")
+    fig.update({"warm_wall": tw, "warm_cpu": cw, "warm_it": warm.iterations})
+    if build_prof and profile:
+        stats = pstats.Stats(build_prof, stream=sys.stdout)
+        stats.add(solve_prof)
+        stats.dump_stats(str(profile))
+        print(f"\ncProfile of the cold solve (load, NLP build, solve) -> {profile}")
+        stats.sort_stats("tottime").print_stats(12)
+        stats.sort_stats("cumulative").print_stats(25)
+    return fig, warm.state == "COMPLETE"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--study", type=Path, default=ROOT / "studies" / "walking_collocation.toml")
@@ -186,16 +281,39 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--print-level", type=int, default=None,
                     help="IPOPT print level (5 adds its timing statistics)")
     ap.add_argument("--profile", type=Path, default=None,
-                    help="write a cProfile of the cold solve to this file")
+                    help="write a cProfile of the (first) cold solve to this file")
     ap.add_argument("--utopia", type=float, nargs="+", default=None,
                     help="skip the anchor solves: the normalisation's utopia (with --nadir), "
                          "as printed by an earlier run")
     ap.add_argument("--nadir", type=float, nargs="+", default=None)
+    ap.add_argument("--cache-dir", type=Path, default=None,
+                    help="persistent cache folder (default: a new, empty temporary folder, "
+                         "removed at the end)")
+    ap.add_argument("--no-cache", action="store_true",
+                    help="no persistent cache: one cold solve, derivatives on CasADi's VM")
     args = ap.parse_args(argv)
 
-    from paretogait.cache import clear_worker_cache
+    import tempfile
+
+    tmp = None
+    if args.no_cache:
+        os.environ["PARETOGAIT_CACHE"] = "off"
+    else:
+        os.environ["PARETOGAIT_CACHE"] = "on"
+        if args.cache_dir is None:
+            tmp = tempfile.TemporaryDirectory(prefix="paretogait-bench-cache-")
+            args.cache_dir = Path(tmp.name)
+        os.environ["PARETOGAIT_CACHE_DIR"] = str(args.cache_dir)
+    try:
+        return _main(args, ap)
+    finally:
+        if tmp is not None:
+            _wait_for_compiles(Path(tmp.name))
+            tmp.cleanup()
+
+
+def _main(args: argparse.Namespace, ap: argparse.ArgumentParser) -> int:
     from paretogait.interfaces import Normalization
-    from paretogait.runner import weight_seed
 
     overrides: dict[str, Any] = {"mesh_intervals": args.mesh_intervals}
     if args.scheme:
@@ -211,6 +329,12 @@ def main(argv: list[str] | None = None) -> int:
             print("  WARNING: more than one core; run under `taskset -c <core>` for one-core figures")
     except AttributeError:
         pass
+    try:
+        print(f"  {'load average':<22} {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    except OSError:
+        pass
+    print(f"  {'persistent cache':<22} "
+          f"{'off' if args.no_cache else args.cache_dir}")
 
     # ------------------------------------------------------------ anchors
     b = load(args.study, overrides)
@@ -229,66 +353,23 @@ def main(argv: list[str] | None = None) -> int:
           f"  nadir  {' '.join(repr(float(x)) for x in norm.nadir)}")
     del b, solver, problem
 
-    # ------------------------------------------------------------ cold solve
-    clear_worker_cache()  # the NLP build is part of a cold solve
-    # under --profile, the load and the NLP build are profiled too (their many
-    # Python calls make the profiler cost something there, so not by default)
-    build_prof = cProfile.Profile() if args.profile else None
-    t0 = time.perf_counter()
-    if build_prof:
-        build_prof.enable()
-    b = load(args.study, overrides)
-    b.problem.normalization = norm
-    t1 = time.perf_counter()
-    tr = b.solver.transcription(b.problem)  # transcription + nlpsol (SX Hessian)
-    if build_prof:
-        build_prof.disable()
-    t2 = time.perf_counter()
-    w0 = np.asarray(b.spec.search.params.get("weights", [[1.0 / n] * n])[0], dtype=float)
-    cold, split, solve_prof = profiled_solve(b.solver, b.problem, w0, seed=weight_seed(seed, w0))
-    t3 = time.perf_counter()
-    total = t3 - t0
-    t_ipopt = split["casadi"]
-    print(f"\n2. COLD solve, w = {w0.tolist()}, {b.spec.scalarization.name}, "
-          f"N = {tr.N} {tr.scheme}, n_var {tr.n_var}, n_g {tr.lbg.size}")
-    print(f"  {'total (file to solution)':<30} {total:7.2f} s  {cold.iterations:4d} it  "
-          f"{cold.status}  {_target(total, TARGET_COLD_S)}")
-    print(f"  {'  load + build_study':<30} {t1 - t0:7.2f} s")
-    print(f"  {'  NLP build (set-up)':<30} {t2 - t1:7.2f} s")
-    print(f"  {'  IPOPT':<30} {t_ipopt:7.2f} s  "
-          f"({1e3 * t_ipopt / max(cold.iterations, 1):.0f} ms per iteration)")
-    print(f"  {'  guess + trajectory (Python)':<30} {t3 - t2 - t_ipopt:7.2f} s")
-    if cold.state != "COMPLETE":
-        print(f"cold solve failed: {cold.message}")
-        return 1
-    print(f"  F_norm {np.round(cold.F_norm, 4).tolist()}, "
-          f"half cycle {cold.info.get('half_cycle_duration', float('nan')):.3f} s")
-
-    # ------------------------------------------------------------ warm solve
-    w1 = changed_weights(w0, args.delta)
-    warm, wsplit, _ = profiled_solve(b.solver, b.problem, w1, warm_start=cold,
-                                     seed=weight_seed(seed, w1))
-    print(f"\n3. WARM re-solve, w = {np.round(w1, 6).tolist()} "
-          f"(change {args.delta} from the cold weights), from the cold solution")
-    print(f"  {'total':<30} {warm.wall_time:7.2f} s  {warm.iterations:4d} it  {warm.status}  "
-          f"{_target(warm.wall_time, TARGET_WARM_S)}")
-    print(f"  {'  warm IPOPT instance set-up':<30} {wsplit['setup']:7.2f} s  "
-          f"(once per process: the first warm solve creates it)")
-    print(f"  {'  IPOPT':<30} {wsplit['casadi']:7.2f} s  "
-          f"({1e3 * wsplit['casadi'] / max(warm.iterations, 1):.0f} ms per iteration)")
-    print(f"  {'  warm solve without set-up':<30} {warm.wall_time - wsplit['setup']:7.2f} s  "
-          f"{_target(warm.wall_time - wsplit['setup'], TARGET_WARM_S)}")
-    if warm.state == "COMPLETE":
-        print(f"  F_norm {np.round(warm.F_norm, 4).tolist()}")
-
-    if build_prof:
-        stats = pstats.Stats(build_prof, stream=sys.stdout)
-        stats.add(solve_prof)
-        stats.dump_stats(str(args.profile))
-        print(f"\ncProfile of the cold solve (load, NLP build, solve) -> {args.profile}")
-        stats.sort_stats("tottime").print_stats(12)
-        stats.sort_stats("cumulative").print_stats(25)
-    return 0 if warm.state == "COMPLETE" else 1
+    label = "2. no persistent cache" if args.no_cache else "2. persistent cache as found"
+    first, ok = cold_and_warm(label, args.study, overrides, norm, seed, args.delta, args.profile)
+    if args.no_cache or not ok:
+        return 0 if ok else 1
+    waited = _wait_for_compiles(args.cache_dir)
+    print(f"\n(waited {waited:.1f} s for the background compile of the node derivatives)")
+    second, ok = cold_and_warm("3. with the persistent cache", args.study, overrides, norm, seed,
+                               args.delta, None)
+    if ok and "F" in first and "F" in second:
+        rel = np.abs(second["F"] - first["F"]) / np.maximum(np.abs(first["F"]), 1e-12)
+        print(f"\n  F relative difference between 2 and 3: max {rel.max():.2e}")
+    print("\nsummary (wall / CPU, s): cold | build | IPOPT | it | warm")
+    for name, f in (("2", first), ("3", second)):
+        print(f"  {name}: {f['cold_wall']:.2f} / {f['cold_cpu']:.2f} | {f['build_wall']:.2f} / "
+              f"{f['build_cpu']:.2f} | {f['ipopt_wall']:.2f} / {f['ipopt_cpu']:.2f} | {f['it']} | "
+              f"{f.get('warm_wall', float('nan')):.2f} / {f.get('warm_cpu', float('nan')):.2f}")
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":
