@@ -222,8 +222,10 @@ def cold_and_warm(label: str, study: Path, overrides: dict[str, Any], norm: Any,
     w0 = np.asarray(b.spec.search.params.get("weights", [[1.0 / n] * n])[0], dtype=float)
     cold, _split, solve_prof = profiled_solve(b.solver, b.problem, w0, seed=weight_seed(seed, w0))
     t3, c3 = time.perf_counter(), time.process_time()
-    ip = _ipopt(b.solver._cached(b.problem)["cold"])
+    cold_fn = b.solver._cached(b.problem)["cold"]
+    ip = _ipopt(cold_fn)
     it = max(cold.iterations, 1)
+    reg = np.asarray(cold_fn.stats().get("iterations", {}).get("regularization_size", []))
     print(f"\n{label}: COLD solve, w = {w0.tolist()}, {b.spec.scalarization.name}, "
           f"N = {tr.N} {tr.scheme}, n_var {tr.n_var}, n_g {tr.lbg.size}, "
           f"node derivatives: {tr.sources.get('node', '?')}")
@@ -237,6 +239,7 @@ def cold_and_warm(label: str, study: Path, overrides: dict[str, Any], norm: Any,
           f"{ip['t_proc_nlp_hess_l']:.2f} s, Jacobian {ip['t_proc_nlp_jac_g']:.2f} s, "
           f"g {ip['t_proc_nlp_g']:.2f} s)")
     print(f"  {'  guess + trajectory (Python)':<30} {t3 - t2 - ip['t_wall_total']:7.2f}s")
+    print(f"  iterations with a Hessian regularisation (inertia correction): {int((reg > 0).sum())}")
     fig = {"cold_wall": t3 - t0, "cold_cpu": c3 - c0, "build_wall": t2 - t1, "build_cpu": c2 - c1,
            "load_wall": t1 - t0, "ipopt_wall": ip["t_wall_total"], "ipopt_cpu": ip["t_proc_total"],
            "it": cold.iterations}
@@ -244,6 +247,9 @@ def cold_and_warm(label: str, study: Path, overrides: dict[str, Any], norm: Any,
         print(f"cold solve failed: {cold.message}")
         return fig, False
     print(f"  F {np.asarray(cold.F).tolist()}")
+    p_vec = np.concatenate([w0, np.asarray(norm.utopia, float), np.asarray(norm.span, float)])
+    f_obj = float(tr.derivatives["grad_f"](cold.solution["V"], p_vec)[0])
+    print(f"  scalarised objective f {f_obj:.10g}")
     print(f"  F_norm {np.round(cold.F_norm, 4).tolist()}, "
           f"half cycle {cold.info.get('half_cycle_duration', float('nan')):.3f} s")
     fig["F"] = np.asarray(cold.F, dtype=float)
@@ -271,6 +277,34 @@ def cold_and_warm(label: str, study: Path, overrides: dict[str, Any], norm: Any,
     return fig, warm.state == "COMPLETE"
 
 
+def _patch_ipopt(pairs: list[str], ap: argparse.ArgumentParser) -> None:
+    """Add IPOPT options to the solver's cold ``nlpsol`` instance (an experiment, not a setting)."""
+    import casadi as ca
+
+    extra: dict[str, Any] = {}
+    for pair in pairs:
+        name, sep, raw = pair.partition("=")
+        if not sep or not name:
+            ap.error(f"--ipopt needs NAME=VALUE; got {pair!r}")
+        try:
+            value: Any = int(raw)
+        except ValueError:
+            try:
+                value = float(raw)
+            except ValueError:
+                value = raw
+        extra[f"ipopt.{name}"] = value
+    original = ca.nlpsol
+
+    def nlpsol(name: str, plugin: str, nlp: Any, opts: dict[str, Any]) -> Any:
+        if name == "collocation":
+            opts = {**opts, **extra}
+        return original(name, plugin, nlp, opts)
+
+    ca.nlpsol = nlpsol
+    print(f"extra IPOPT options of the cold solves: {extra}")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--study", type=Path, default=ROOT / "studies" / "walking_collocation.toml")
@@ -289,9 +323,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cache-dir", type=Path, default=None,
                     help="persistent cache folder (default: a new, empty temporary folder, "
                          "removed at the end)")
+    ap.add_argument("--ipopt", action="append", default=[], metavar="NAME=VALUE",
+                    help="extra IPOPT option of the cold solves (repeatable), e.g. bound_push=1e-3: "
+                         "the iteration experiments of docs/collocation.md")
     ap.add_argument("--no-cache", action="store_true",
                     help="no persistent cache: one cold solve, derivatives on CasADi's VM")
     args = ap.parse_args(argv)
+    if args.ipopt:
+        _patch_ipopt(args.ipopt, ap)
 
     import tempfile
 

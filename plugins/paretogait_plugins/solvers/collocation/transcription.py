@@ -23,6 +23,12 @@ Objectives are quadratures of their integrands over the half cycle divided
 by the distance ``d = v T`` (seed 000, equation 1); the weights, utopia and
 span of the normalisation are NLP parameters, so one NLP serves every weight
 vector of a study.  Decision variables are scaled (``x = scale * z``).
+
+The NLP is not one expression graph: rows 1-2 are node (and midpoint)
+blocks of one SX function each, the rest a small global part, and
+:class:`~.nlp.BlockNLP` derives one block's Jacobian and Hessian and maps
+them over the mesh (the build does not grow with N); compiled derivatives
+are kept in the persistent cache (``cache.py``).
 """
 
 from __future__ import annotations
@@ -270,11 +276,11 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
                         x_bounds: tuple[np.ndarray, np.ndarray],
                         u_bounds: tuple[np.ndarray, np.ndarray],
                         x_scale: np.ndarray, u_scale: np.ndarray) -> Transcription:
-    """Build the NLP ``{"x", "p", "f", "g"}`` with its bounds (see the module docstring).
+    """Build the NLP ``{"x", "p", "f", "g"}``, its derivatives and bounds (see the module docstring).
 
     Two choices keep the constraint Jacobian and the Lagrangian Hessian
-    banded, which is what makes CasADi's derivative colouring (and so every
-    IPOPT iteration) cheap: each integral objective is an extra state
+    banded and every block local (so every IPOPT iteration cheap, and the
+    defects sums of node contributions): each integral objective is an extra state
     (``Qdot_i = L_i / span_i``, collocated like the others, ``Q_i(0) = 0``),
     so no constraint sums over all nodes; and the mesh step is one variable
     per interval (``h_k = h_{k+1}``), so no variable enters every defect.
