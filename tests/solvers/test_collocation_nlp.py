@@ -264,3 +264,14 @@ def test_a_second_process_reuses_the_gait_entry(cache_dir) -> None:
     assert first[0] == "built" and second[0] == "cache"
     np.testing.assert_allclose([float(v) for v in second[1:]], [float(v) for v in first[1:]],
                                rtol=1e-10)
+
+
+def test_a_failing_compiler_leaves_no_entry_and_no_lock(cache_dir, monkeypatch) -> None:
+    false = shutil.which("false")
+    if false is None:
+        pytest.skip("no `false` program")
+    monkeypatch.setenv("CC", false)
+    nlp = _toy()
+    values = _values(nlp.functions())  # built and evaluated on the virtual machine
+    assert nlp.sources["toyblock"] == "built" and np.isfinite(values["H"]).all()
+    assert not [p for p in cache_dir.rglob("*") if p.is_file()]

@@ -28,6 +28,7 @@ import os
 import shutil
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -116,24 +117,35 @@ def load(fun: Any) -> dict[str, Any] | None:
 
 def store(fun: Any, derivs: dict[str, Any]) -> None:
     """Generate C for ``fun`` and its derivatives and compile it into the cache (see the module)."""
-    import casadi as ca
-
     mode = compile_mode()
     if not diskcache.enabled() or mode == "off" or compiler() is None:
         return
     key = block_key(fun)
     folder = _folder()
-    folder.mkdir(parents=True, exist_ok=True)
     lock = folder / f"{key}.lock"
-    if lock.exists() and not diskcache.is_stale_lock(lock):
-        return  # another process compiles it
     try:
+        folder.mkdir(parents=True, exist_ok=True)
         fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
         os.close(fd)
     except FileExistsError:
         if not diskcache.is_stale_lock(lock):
-            return
+            return  # another process compiles it
         lock.touch()
+    except OSError:
+        return  # no writable cache folder: nothing is cached
+    try:
+        _generate_and_compile(fun, derivs, folder, key, mode)
+    except Exception as exc:  # noqa: BLE001 - the cache is an optimisation: never fail a build
+        lock.unlink(missing_ok=True)
+        warnings.warn(f"paretogait cache: could not compile {key} "
+                      f"({type(exc).__name__}: {str(exc).splitlines()[0][:80] if str(exc) else ''})",
+                      stacklevel=3)
+
+
+def _generate_and_compile(fun: Any, derivs: dict[str, Any], folder: Path, key: str,
+                          mode: str) -> None:
+    import casadi as ca
+
     build = folder / ".build"
     build.mkdir(exist_ok=True)
     tag = f"cg_{key}_{os.getpid()}"
