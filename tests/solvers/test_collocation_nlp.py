@@ -275,3 +275,27 @@ def test_a_failing_compiler_leaves_no_entry_and_no_lock(cache_dir, monkeypatch) 
     values = _values(nlp.functions())  # built and evaluated on the virtual machine
     assert nlp.sources["toyblock"] == "built" and np.isfinite(values["H"]).all()
     assert not [p for p in cache_dir.rglob("*") if p.is_file()]
+
+
+@pytest.mark.slow
+@needs_cc
+def test_a_worker_switches_to_the_compiled_entry_once_it_appears(cache_dir, monkeypatch) -> None:
+    """A process that built on the VM picks the compiled entry up at its next solve."""
+    from paretogait import registry
+    from paretogait.interfaces import Normalization, Problem
+
+    monkeypatch.setenv("PARETOGAIT_CACHE_COMPILE", "off")
+    model = registry.create("models", "gait2d", {"body_mass": 62.0, "height": 1.70})
+    objs = [registry.create("objectives", "muscle_effort", {})]
+    problem = Problem(model, objs, registry.create("scalarizations", "weighted_sum", {}),
+                      Normalization.identity(1), token="upgrade-test")
+    solver = registry.create("solvers", "collocation", {"mesh_intervals": 6, "max_iter": 3})
+    first = solver.solve(problem, [1.0], normalize=False)
+    built = solver._cached(problem)
+    assert built["tr"].sources["node"] == "built"
+    monkeypatch.setenv("PARETOGAIT_CACHE_COMPILE", "wait")
+    solver._build(problem)  # another process's build: compiles the entry (not this worker's)
+    assert solver._cached(problem)["tr"].sources["node"] == "built"
+    second = solver.solve(problem, [1.0], normalize=False)
+    assert solver._cached(problem)["tr"].sources["node"] == "cache"
+    assert second.status == first.status and second.iterations == first.iterations

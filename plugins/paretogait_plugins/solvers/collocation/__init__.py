@@ -24,6 +24,7 @@ from paretogait.errors import InputError
 from paretogait.interfaces import Problem, Solver
 from paretogait.records import SolveResult
 
+from .cache import compiled_entry_ready
 from .guess import GUESSES, initial_guess
 from .transcription import SCHEMES, Transcription, build_transcription
 
@@ -225,6 +226,8 @@ class Collocation(Solver):
         from .cycle import build_trajectory
 
         built = self._cached(problem)
+        if compiled_entry_ready(built["tr"]):
+            built.update(self._build(problem))  # compiled derivatives now in the persistent cache
         tr: Transcription = built["tr"]
         norm = problem.normalization
         n = problem.n_obj

@@ -36,7 +36,7 @@ import numpy as np
 
 from paretogait import __version__, diskcache
 
-__all__ = ["CFLAGS", "block_key", "compile_entry", "load", "store"]
+__all__ = ["CFLAGS", "block_key", "compile_entry", "compiled_entry_ready", "load", "store"]
 
 CFLAGS = ("-O1", "-fPIC", "-shared")
 _SUB = "collocation"
@@ -66,6 +66,24 @@ def block_key(fun: Any) -> str:
         h.update(part.encode())
         h.update(b"\0")
     return h.hexdigest()[:32]
+
+
+def compiled_entry_ready(tr: Any) -> bool:
+    """Whether a transcription built without compiled derivatives could now load them.
+
+    True when some family of ``tr`` was derived in this process ("built") and
+    its entry has since appeared in the cache (the background compile
+    finished): the solver then rebuilds (~0.3 s) before its next solve.
+    """
+    if not diskcache.enabled():
+        return False
+    folder = _folder()
+    for name, source in getattr(tr, "sources", {}).items():
+        key = getattr(tr, "cache_keys", {}).get(name)
+        if source == "built" and key and (folder / f"{key}.npz").is_file() \
+                and (folder / f"{key}.so").is_file():
+            return True
+    return False
 
 
 def _sha256(path: Path) -> str:
