@@ -260,7 +260,10 @@ def cold_and_warm(label: str, study: Path, overrides: dict[str, Any], norm: Any,
                                      seed=weight_seed(seed, w1))
     tw, cw = time.perf_counter() - tw, time.process_time() - cw
     wip = _ipopt(b.solver._cached(b.problem)["warm"])
-    print(f"  WARM re-solve, w = {np.round(w1, 6).tolist()} (change {delta}), from the cold solution")
+    wsrc = b.solver._cached(b.problem)["tr"].sources.get("node", "?")
+    print(f"  WARM re-solve, w = {np.round(w1, 6).tolist()} (change {delta}), from the cold solution"
+          f"; node derivatives: {wsrc}"
+          f"{' (the compile finished: rebuilt before this solve)' if wsrc != tr.sources.get('node') else ''}")
     print(f"  {'total':<30} {tw:7.2f}s {cw:7.2f}s  {warm.iterations:4d} it  {warm.status}  "
           f"{_target(tw, TARGET_WARM_S)}")
     print(f"  {'  IPOPT':<30} {wip['t_wall_total']:7.2f}s {wip['t_proc_total']:7.2f}s")
