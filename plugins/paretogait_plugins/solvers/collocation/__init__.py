@@ -24,6 +24,7 @@ from paretogait.errors import InputError
 from paretogait.interfaces import Problem, Solver
 from paretogait.records import SolveResult
 
+from .cache import compiled_entry_ready
 from .guess import GUESSES, initial_guess
 from .transcription import SCHEMES, Transcription, build_transcription
 
@@ -143,7 +144,7 @@ class Collocation(Solver):
             scheme=self.scheme, duration=self.duration_bounds(),
             regularization=self.regularization,
             torque_regularization=self.torque_regularization, x_bounds=xb, u_bounds=ub,
-            x_scale=xs, u_scale=us, symbolic="SX",
+            x_scale=xs, u_scale=us,
         )
         base = {
             "print_time": False,
@@ -160,7 +161,7 @@ class Collocation(Solver):
             "ipopt.hessian_approximation": self.hessian,
             "ipopt.print_timing_statistics": "yes" if self.print_level >= 5 else "no",
         }
-        cold = ca.nlpsol("collocation", "ipopt", tr.nlp, base)
+        cold = ca.nlpsol("collocation", "ipopt", tr.nlp, {**base, **tr.derivatives})
         built = {"tr": tr, "cold": cold, "base": base, "warm": None}
         # a study warm-starts every solve after the first: build that instance
         # now, with the set-up, from the cold instance's derivatives (~2 s)
@@ -223,6 +224,8 @@ class Collocation(Solver):
         from .cycle import build_trajectory
 
         built = self._cached(problem)
+        if compiled_entry_ready(built["tr"]):
+            built.update(self._build(problem))  # compiled derivatives now in the persistent cache
         tr: Transcription = built["tr"]
         norm = problem.normalization
         n = problem.n_obj
