@@ -452,14 +452,23 @@ class Solver(Plugin):
 class Search(Plugin):
     """An upper-level search over weight vectors, ask/tell.
 
-    Call order: ``start(n_obj, seed)`` once; then repeatedly ``ask()`` and
-    ``tell(W, fitness)``, exactly one ``tell`` per non-empty ``ask``, with the
-    rows of ``W`` in the order asked.  ``ask`` returns an array of shape
-    ``(n, n_obj)`` of weight vectors on the simplex; an empty array means
-    the search is finished.  ``fitness`` has shape ``(n, n_fit)``: the
-    deviations of the predictions (a failed evaluation carries the study's
-    penalty value, never NaN).  A search must be deterministic given ``seed``
-    and the told values: the runner resumes a study by replaying it.
+    Call order: ``start(n_obj, seed, fit_labels=...)`` once; then repeatedly
+    ``ask()`` and ``tell(W, fitness, failed=...)``, exactly one ``tell`` per
+    non-empty ``ask``, with the rows of ``W`` in the order asked.  ``ask``
+    returns an array of shape ``(n, n_obj)`` of weight vectors on the simplex;
+    an empty array means the search is finished (``stop_reason_`` then says
+    why: ``"budget"``, ``"mesh_size"``...).  ``fitness`` has shape
+    ``(n, n_fit)``: the deviations of the predictions (a failed evaluation
+    carries the study's penalty value, never NaN, and is flagged in
+    ``failed``).  ``n_fit`` is 1 for a search that minimises the summed
+    deviation (``n_fit = 1``, seed 000 equation 4) and the number of
+    ``fit_labels`` (the ``[[reference.metrics]]`` labels, or the objective
+    names without a reference) for a search that takes them as separate
+    objectives (``n_fit = "any"``).  A search must be deterministic given
+    ``seed`` and the told values: the runner resumes a study by replaying it.
+
+    A search may say how many evaluations it will ask at most
+    (``budget_``); the conformance suite checks it never asks more.
     """
 
     family = "searches"
@@ -467,13 +476,29 @@ class Search(Plugin):
     needs_fitness: ClassVar[bool] = False
     #: How many fitness values per evaluation the search uses (1 or "any").
     n_fit: ClassVar[int | str] = 1
+    #: The fewest fitness columns a search with ``n_fit = "any"`` works with.
+    min_fit: ClassVar[int] = 1
 
-    def start(self, n_obj: int, seed: int) -> None:
+    def start(self, n_obj: int, seed: int, *, fit_labels: Sequence[str] = ()) -> None:
         if n_obj < 1:
             raise InputError(f"a search needs at least one objective; got {n_obj}")
+        labels = [str(x) for x in fit_labels]
+        if self.n_fit == 1:
+            n_fit = 1
+        else:
+            n_fit = len(labels)
+            if n_fit < self.min_fit:
+                raise InputError(
+                    f"search {self.plugin_name or type(self).__name__!r} takes every deviation "
+                    f"term as an objective and needs at least {self.min_fit}; got {n_fit} "
+                    f"({', '.join(labels) or 'none'}): list more [[reference.metrics]]"
+                )
         self.n_obj_ = int(n_obj)
         self.seed_ = int(seed)
         self.n_told_ = 0
+        self.n_fit_ = n_fit
+        self.fit_labels_ = labels
+        self.stop_reason_ = ""
         self.pending_: np.ndarray | None = None
         self._start(self.n_obj_, self.seed_)
 
@@ -487,6 +512,8 @@ class Search(Plugin):
             raise RuntimeError("tell must be called once per ask before the next ask")
         W = np.atleast_2d(np.asarray(self._ask(), dtype=float))
         if W.size == 0:
+            if not self.stop_reason_:
+                self.stop_reason_ = "finished"
             return np.zeros((0, self.n_obj_))
         for row in W:
             check_weights(row, self.n_obj_, what=f"weights asked by search {self.plugin_name!r}")
@@ -496,7 +523,8 @@ class Search(Plugin):
     @abstractmethod
     def _ask(self) -> np.ndarray: ...
 
-    def tell(self, W: np.ndarray, fitness: np.ndarray) -> None:
+    def tell(self, W: np.ndarray, fitness: np.ndarray, *, failed: Any = None) -> None:
+        """``failed[k]`` is true when evaluation ``k`` failed (its fitness is the penalty)."""
         if self.pending_ is None:
             raise RuntimeError("tell called without a pending ask")
         W = np.atleast_2d(np.asarray(W, dtype=float))
@@ -505,11 +533,19 @@ class Search(Plugin):
         fitness = np.asarray(fitness, dtype=float).reshape(len(W), -1)
         if np.any(np.isnan(fitness)):
             raise InputError("fitness contains NaN; failed evaluations must carry the penalty value")
+        if fitness.shape[1] != self.n_fit_:
+            raise InputError(
+                f"search {self.plugin_name!r} expects {self.n_fit_} fitness value(s) per "
+                f"evaluation; got {fitness.shape[1]}"
+            )
+        failed_mask = (np.zeros(len(W), dtype=bool) if failed is None
+                       else np.asarray(failed, dtype=bool).reshape(len(W)))
         self.pending_ = None
         self.n_told_ += len(W)
-        self._tell(W, fitness)
+        self._tell(W, fitness, failed_mask)
 
-    def _tell(self, W: np.ndarray, fitness: np.ndarray) -> None:  # noqa: B027 - optional hook
+    def _tell(self, W: np.ndarray, fitness: np.ndarray,  # noqa: B027 - optional hook
+              failed: np.ndarray) -> None:
         """Update the search state with the fitness of the asked weights (optional)."""
 
 

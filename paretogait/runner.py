@@ -134,6 +134,13 @@ def _identity_difference(stored: dict[str, Any], given: dict[str, Any]) -> str:
     return f"{len(a)} plugins in the file, {len(b)} now"
 
 
+def _fit_labels(metric_labels: list[str], objectives: list[Objective]) -> list[str]:
+    """What a search with ``n_fit = "any"`` is told: the deviation terms, else the objectives."""
+    if metric_labels:
+        return list(metric_labels)
+    return [o.plugin_name or type(o).__name__ for o in objectives]
+
+
 def build_study(spec: StudySpec) -> BuiltStudy:
     """Build and cross-check every plugin of a study (no solving).
 
@@ -206,7 +213,7 @@ def _build(spec: StudySpec) -> BuiltStudy:
             f"add a [reference] section with a path and metrics"
         )
     try:
-        search.start(n_obj, spec.study.seed)
+        search.start(n_obj, spec.study.seed, fit_labels=_fit_labels(labels, objectives))
     except InputError as exc:
         raise ConfigError(str(exc)) from None
 
@@ -386,6 +393,10 @@ class Study:
             if ev.state != "COMPLETE":
                 dev = np.full(len(b.metrics), penalty)
             return np.array([dev.sum()]) if b.search.n_fit == 1 else dev
+        if b.search.n_fit == 1:
+            if ev.state != "COMPLETE" or ev.result.F_norm is None:
+                return np.array([penalty])
+            return np.array([b.problem.scalarization.value(ev.result.F_norm, ev.w)])
         if ev.state != "COMPLETE" or ev.result.F_norm is None:
             return np.full(b.n_obj, penalty)
         return np.asarray(ev.result.F_norm, dtype=float)
@@ -437,7 +448,8 @@ class Study:
                     store.write_normalization(b.problem.normalization, kind=spec.normalization.kind)
 
                 # ------------------------------------------------ the search
-                b.search.start(b.n_obj, spec.study.seed)
+                b.search.start(b.n_obj, spec.study.seed,
+                               fit_labels=_fit_labels(b.metric_labels, b.objectives))
                 while True:
                     W = b.search.ask()
                     if len(W) == 0:
@@ -461,7 +473,8 @@ class Study:
                             k, w, eval_id, seed = pending.pop(fut)
                             store_one(self._evaluation(fut, eval_id, w, "search", seed))
                     fitness = np.array([self._fitness(done[k]) for k in keys])
-                    b.search.tell(W, fitness)
+                    failed = np.array([done[k].state != "COMPLETE" for k in keys])
+                    b.search.tell(W, fitness, failed=failed)
                 reporter.finish()
             stored = store.read()
         finally:
@@ -535,13 +548,9 @@ class Study:
         cols = stored.columns
         search_rows = stored.rows("search")
         failed = int(np.sum(cols["state"][search_rows] != "COMPLETE"))
-        best_id = best_fit = None
-        if self.built.metrics and len(search_rows):
-            dev = cols["deviations"][search_rows].sum(axis=1)
-            ok = np.isfinite(dev)
-            if ok.any():
-                i = search_rows[ok][np.argmin(dev[ok])]
-                best_id, best_fit = int(cols["eval_id"][i]), float(np.nanmin(dev[ok]))
+        best = stored.best()
+        best_id = best.eval_id if best is not None else None
+        best_fit = best.dev if best is not None else None
         return StudySummary(self.path, len(search_rows), n_new.get("search", 0), failed, best_id,
                             best_fit, [int(x) for x in stored.pareto_objective], wall,
                             n_anchors=len(stored.rows("anchor")),

@@ -45,7 +45,8 @@ from paretogait.interfaces import Normalization
 from paretogait.pareto import non_dominated
 from paretogait.records import Evaluation, SolveResult, Trajectory
 
-__all__ = ["SCHEMA_VERSION", "FORMAT", "StudyStore", "StoredStudy", "open_study", "worker_id"]
+__all__ = ["SCHEMA_VERSION", "FORMAT", "StudyStore", "StoredStudy", "BestEvaluation", "open_study",
+           "worker_id"]
 
 SCHEMA_VERSION = 1
 FORMAT = "paretogait-study"
@@ -102,6 +103,18 @@ _INFO_KEY = re.compile(r"^[A-Za-z0-9_.\-]{1,100}$")
 _VECTOR_COLUMNS = {"w": "n_obj", "F": "n_obj", "F_norm": "n_obj", "deviations": "n_dev"}
 
 
+@dataclass(frozen=True)
+class BestEvaluation:
+    """The best evaluation of a study (see :meth:`StoredStudy.best`)."""
+
+    eval_id: int
+    row: int
+    w: np.ndarray
+    deviations: np.ndarray
+    #: The summed deviation (seed 000, equation 4).
+    dev: float
+
+
 @dataclass
 class StoredStudy:
     """Arrays read from a study file (only committed rows)."""
@@ -130,6 +143,31 @@ class StoredStudy:
     def rows(self, role: str | None = None) -> np.ndarray:
         roles = self.columns["role"]
         return np.arange(self.n) if role is None else np.flatnonzero(roles == role)
+
+    def best(self) -> BestEvaluation | None:
+        """The best evaluation: THE rule, used by the runner, ``study show`` and exports.
+
+        Among the completed search evaluations whose every deviation term is
+        finite, the one with the smallest summed deviation ``dev = sum of the
+        terms`` (seed 000, equation 4); ties go to the smaller ``eval_id``.
+        ``None`` for a study without deviations or without such an evaluation.
+        """
+        cols = self.columns
+        dev = cols["deviations"]
+        if dev.ndim != 2 or dev.shape[1] == 0 or self.n == 0:
+            return None
+        ok = (cols["role"] == "search") & (cols["state"] == "COMPLETE") \
+            & np.all(np.isfinite(dev), axis=1)
+        rows = np.flatnonzero(ok)
+        if rows.size == 0:
+            return None
+        total = dev[rows].sum(axis=1)
+        order = np.lexsort((cols["eval_id"][rows], total))
+        r = int(rows[order[0]])
+        return BestEvaluation(eval_id=int(cols["eval_id"][r]), row=r,
+                              w=np.asarray(cols["w"][r], dtype=float),
+                              deviations=np.asarray(dev[r], dtype=float),
+                              dev=float(total[order[0]]))
 
 
 def _decode(arr: Any) -> np.ndarray:

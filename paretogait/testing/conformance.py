@@ -203,49 +203,83 @@ class ScalarizationContract(PluginContract):
 
 
 class SearchContract(PluginContract):
+    """Every search: valid weights only, deterministic replay, its budget, one tell per ask.
+
+    The fitness told is random (seeded) with a share of failed evaluations
+    (penalty value, ``failed`` flag); a search with ``n_fit = "any"`` gets
+    three labelled fitness columns.
+    """
+
     family = "searches"
     n_obj = 3
+    penalty = 1.0e3
 
-    def _drive(self, plugin: Search, seed: int, max_rounds: int = 200) -> list[np.ndarray]:
-        plugin.start(self.n_obj, seed)
+    @staticmethod
+    def _labels(plugin: Search) -> list[str]:
+        return [] if type(plugin).n_fit == 1 else ["dev_a", "dev_b", "dev_c"]
+
+    def _drive(self, plugin: Search, seed: int, max_rounds: int = 200,
+               perturb_global_rng: bool = False) -> list[np.ndarray]:
+        plugin.start(self.n_obj, seed, fit_labels=self._labels(plugin))
         asked: list[np.ndarray] = []
         rng = np.random.default_rng(seed)
-        for _ in range(max_rounds):
+        n_fit = 1 if type(plugin).n_fit == 1 else 3
+        for k in range(max_rounds):
+            if perturb_global_rng:
+                np.random.seed(1000 + k)  # other code drawing from NumPy's global state
             W = plugin.ask()
             if len(W) == 0:
                 return asked
             assert W.shape[1] == self.n_obj
-            assert np.all(W >= 0) and np.allclose(W.sum(axis=1), 1)
+            assert np.all(W >= 0), W
+            assert np.all(W <= 1), W
+            np.testing.assert_allclose(W.sum(axis=1), 1.0, atol=1e-9)
             asked.append(W)
-            n_fit = 1 if type(plugin).n_fit == 1 else 2
-            plugin.tell(W, rng.uniform(0, 1, (len(W), n_fit)))
+            fit = rng.uniform(0, 1, (len(W), n_fit))
+            failed = rng.uniform(0, 1, len(W)) < 0.1
+            fit[failed] = self.penalty
+            plugin.tell(W, fit, failed=failed)
         pytest.fail(f"search did not finish within {max_rounds} ask/tell rounds")
 
     def test_asks_valid_weights_and_finishes(self, plugin: Search) -> None:
         asked = self._drive(plugin, seed=0)
         assert asked, "a search asks for at least one weight vector"
+        assert plugin.stop_reason_, "a finished search says why it stopped"
+
+    def test_never_asks_off_the_simplex_over_seeds(self, plugin_cls: type[Search]) -> None:
+        for seed in range(8):
+            self._drive(plugin_cls(**plugin_cls.example_params()), seed=seed)
+
+    def test_honours_its_budget(self, plugin_cls: type[Search]) -> None:
+        plugin = plugin_cls(**plugin_cls.example_params())
+        asked = self._drive(plugin, seed=1)
+        budget = getattr(plugin, "budget_", None)
+        if budget is not None:
+            assert sum(len(W) for W in asked) <= budget
 
     def test_deterministic_given_seed(self, plugin_cls: type[Search]) -> None:
         a = self._drive(plugin_cls(**plugin_cls.example_params()), seed=3)
-        b = self._drive(plugin_cls(**plugin_cls.example_params()), seed=3)
+        b = self._drive(plugin_cls(**plugin_cls.example_params()), seed=3,
+                        perturb_global_rng=True)
         assert len(a) == len(b)
         for x, y in zip(a, b):
             np.testing.assert_array_equal(x, y)
 
     def test_tell_once_per_ask(self, plugin: Search) -> None:
-        plugin.start(self.n_obj, 0)
+        plugin.start(self.n_obj, 0, fit_labels=self._labels(plugin))
+        n_fit = plugin.n_fit_
         W = plugin.ask()
         with pytest.raises(RuntimeError):
             plugin.ask()
-        plugin.tell(W, np.zeros((len(W), 1)))
+        plugin.tell(W, np.zeros((len(W), n_fit)))
         with pytest.raises(RuntimeError):
-            plugin.tell(W, np.zeros((len(W), 1)))
+            plugin.tell(W, np.zeros((len(W), n_fit)))
 
     def test_nan_fitness_rejected(self, plugin: Search) -> None:
-        plugin.start(self.n_obj, 0)
+        plugin.start(self.n_obj, 0, fit_labels=self._labels(plugin))
         W = plugin.ask()
         with pytest.raises(InputError):
-            plugin.tell(W, np.full((len(W), 1), np.nan))
+            plugin.tell(W, np.full((len(W), plugin.n_fit_), np.nan))
 
 
 class SolverContract(PluginContract):

@@ -1,0 +1,175 @@
+"""The ``cmaes`` search: CMA-ES (the ``cma`` package) over the weight simplex.
+
+CMA-ES searches an unconstrained vector ``z`` in ``R^n`` (``n`` objectives);
+the weights it asks are its **softmax**::
+
+    w_i = exp(z_i) / sum_k exp(z_k)
+
+a smooth map onto the open simplex (every ``w_i > 0``, ``sum(w) = 1``), so
+no asked ``w`` is ever off the simplex and no repair is needed.  Adding a
+constant to every ``z_i`` leaves ``w`` unchanged; CMA-ES is indifferent to
+that flat direction (it only rescales nothing along it).  A weight can come
+arbitrarily close to 0 but never reach it; for seed 000's problem that is
+no loss (``w = e_i`` are the anchors, solved by the normalisation anyway).
+The search starts at ``z0 = log(w0)`` (``w0 = initial_weights``, equal
+weights when empty; entries must be > 0) with step size ``sigma0`` in logit
+units (``sigma0 = 0.5`` moves a weight by a factor of about 1.6).
+
+Each generation's ``popsize`` candidates are asked as one batch.  Stop
+reasons (``stop_reason_``): ``"budget"`` (the next generation would exceed
+``max_evaluations``), and the ``cma`` criteria ``"tolfun"`` (the range of
+recent best fitness values below ``tol_fun``), ``"tolx"`` (every step below
+``tol_x``, in ``z``), or any other ``cma`` stop key (``"tolstagnation"``...).
+
+Deterministic given ``seed``: ``cma`` draws from NumPy's global random
+state, so the search keeps its own copy of that state and swaps it in
+around every call into ``cma`` (nothing else in the process can perturb the
+replay of a resumed study).
+
+Example::
+
+    [search]
+    name = "cmaes"
+    popsize = 6
+    sigma0 = 0.5
+    max_evaluations = 60
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from paretogait.errors import InputError
+from paretogait.interfaces import Search, check_weights
+
+__all__ = ["CmaEs", "softmax"]
+
+
+def softmax(z: np.ndarray) -> np.ndarray:
+    """Rows of ``z`` mapped onto the simplex (numerically safe)."""
+    z = np.atleast_2d(np.asarray(z, dtype=float))
+    e = np.exp(z - z.max(axis=1, keepdims=True))
+    return e / e.sum(axis=1, keepdims=True)
+
+
+class CmaEs(Search):
+    """CMA-ES over softmax logits of the weights (see the module docstring).
+
+    Parameters
+    ----------
+    initial_weights:
+        Start weights ``w0`` (every entry > 0); empty for equal weights.
+    sigma0:
+        Initial step size in logit units (default 0.5).
+    popsize:
+        Candidates per generation (default 6, at least 2); one batch each.
+    max_evaluations:
+        The budget: at most this many weight vectors are asked (default 120).
+    tol_fun:
+        ``cma``'s ``tolfun`` (default 1e-3, in deviation units).
+    tol_x:
+        ``cma``'s ``tolx`` (default 1e-3, in logit units).
+    """
+
+    needs_fitness = True
+
+    def __init__(self, *, initial_weights: list[float] | None = None, sigma0: float = 0.5,
+                 popsize: int = 6, max_evaluations: int = 120, tol_fun: float = 1e-3,
+                 tol_x: float = 1e-3) -> None:
+        self.initial_weights = initial_weights
+        self.sigma0 = sigma0
+        self.popsize = popsize
+        self.max_evaluations = max_evaluations
+        self.tol_fun = tol_fun
+        self.tol_x = tol_x
+
+    @classmethod
+    def example_params(cls) -> dict[str, Any]:
+        return {"popsize": 4, "max_evaluations": 40}
+
+    @property
+    def budget_(self) -> int:
+        return int(self.max_evaluations)
+
+    def _start(self, n_obj: int, seed: int) -> None:
+        import cma
+
+        if not isinstance(self.popsize, int) or self.popsize < 2:
+            raise InputError(f"search.popsize must be an integer >= 2; got {self.popsize!r}")
+        if not isinstance(self.max_evaluations, int) or self.max_evaluations < 1:
+            raise InputError(
+                f"search.max_evaluations must be an integer >= 1; got {self.max_evaluations!r}"
+            )
+        if not self.sigma0 > 0:
+            raise InputError(f"search.sigma0 must be > 0; got {self.sigma0!r}")
+        if not (self.tol_fun >= 0 and self.tol_x >= 0):
+            raise InputError("search.tol_fun and search.tol_x must be >= 0")
+        if n_obj < 2:
+            raise InputError("search 'cmaes' needs at least two objectives to weigh")
+        if self.initial_weights is None or len(self.initial_weights) == 0:
+            w0 = np.full(n_obj, 1.0 / n_obj)
+        else:
+            w0 = check_weights(self.initial_weights, n_obj,
+                               what="search.initial_weights (the start point)")
+            if np.any(w0 <= 0):
+                raise InputError(
+                    f"search.initial_weights must all be > 0 for cmaes (the softmax map never "
+                    f"reaches 0); got {w0.tolist()}"
+                )
+        z0 = np.log(w0)
+        z0 -= z0.mean()
+        saved = np.random.get_state()
+        try:
+            self.es_ = cma.CMAEvolutionStrategy(z0, float(self.sigma0), {
+                "popsize": int(self.popsize),
+                "seed": int(seed) + 1,  # cma treats seed 0 as "from the clock"
+                "verbose": -9,
+                "tolfun": float(self.tol_fun),
+                "tolx": float(self.tol_x),
+                "maxfevals": int(self.max_evaluations),
+                "CMA_diagonal": False,
+            })
+            self.rng_state_ = np.random.get_state()
+        finally:
+            np.random.set_state(saved)
+        self.Z_: np.ndarray | None = None
+        self.asked_count_ = 0
+
+    def _swap(self) -> Any:
+        saved = np.random.get_state()
+        np.random.set_state(self.rng_state_)
+        return saved
+
+    def _restore(self, saved: Any) -> None:
+        self.rng_state_ = np.random.get_state()
+        np.random.set_state(saved)
+
+    def _ask(self) -> np.ndarray:
+        if self.stop_reason_:
+            return np.zeros((0, self.n_obj_))
+        if self.asked_count_ + self.popsize > self.max_evaluations:
+            self.stop_reason_ = "budget"
+            return np.zeros((0, self.n_obj_))
+        stop = {k: v for k, v in self.es_.stop().items() if k != "maxfevals"}
+        if stop:
+            self.stop_reason_ = min(stop)
+            return np.zeros((0, self.n_obj_))
+        saved = self._swap()
+        try:
+            Z = np.array(self.es_.ask())
+        finally:
+            self._restore(saved)
+        self.Z_ = Z
+        self.asked_count_ += len(Z)
+        return softmax(Z)
+
+    def _tell(self, W: np.ndarray, fitness: np.ndarray, failed: np.ndarray) -> None:
+        assert self.Z_ is not None
+        saved = self._swap()
+        try:
+            self.es_.tell(list(self.Z_), fitness[:, 0].tolist())
+        finally:
+            self._restore(saved)
+        self.Z_ = None

@@ -1,0 +1,223 @@
+"""The upper-level searches: stop criteria, bad input, and whole studies on the toy twin."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from paretogait import Study, open_study, registry
+from paretogait.errors import InputError
+from paretogait.testing.toy import twin_point
+
+ROOT = Path(__file__).resolve().parents[1]
+QUICKSTART = (ROOT / "studies" / "quickstart.toml").read_text(encoding="utf-8")
+W_TWIN = np.array([1, 2, 3]) / 6
+
+
+def _search(name: str, **params: object):
+    return registry.create("searches", name, params, where="search")
+
+
+def _drive(search, f, n_obj: int = 3, seed: int = 0, max_rounds: int = 500,
+           labels: tuple[str, ...] = ()):
+    search.start(n_obj, seed, fit_labels=labels)
+    asked = []
+    for _ in range(max_rounds):
+        W = search.ask()
+        if len(W) == 0:
+            return np.concatenate(asked) if asked else np.zeros((0, n_obj))
+        asked.append(W)
+        search.tell(W, np.array([f(w) for w in W]).reshape(len(W), -1))
+    raise AssertionError("search did not stop")
+
+
+def _bowl(center):
+    c = np.asarray(center, dtype=float)
+    return lambda w: [float(np.abs(w - c).sum())]
+
+
+# ------------------------------------------------------------ pattern search
+def test_pattern_search_polls_e_i_minus_e_j_as_one_batch() -> None:
+    s = _search("pattern_search", initial_weights=[0.25, 0.25, 0.25, 0.25], initial_mesh=0.125)
+    s.start(4, 0)
+    W = s.ask()
+    # the start point and its 12 poll points x + 0.125 (e_i - e_j)
+    assert len(W) == 13
+    np.testing.assert_allclose(W[0], 0.25)
+    steps = W[1:] - 0.25
+    for d in steps:
+        assert sorted(np.round(d, 12).tolist()) == [-0.125, 0.0, 0.0, 0.125]
+
+
+def test_pattern_search_finds_the_minimum_and_stops_on_mesh_size() -> None:
+    s = _search("pattern_search", max_evaluations=1000, function_tol=0.0, mesh_tol=1e-3)
+    asked = _drive(s, _bowl([0.1, 0.2, 0.3, 0.4]), n_obj=4)
+    assert s.stop_reason_ == "mesh_size"
+    assert s.mesh_ < 1e-3
+    assert np.abs(s.x_ - [0.1, 0.2, 0.3, 0.4]).sum() < 0.01
+    # no weight vector asked twice
+    keys = {tuple(np.round(w, 12)) for w in asked}
+    assert len(keys) == len(asked)
+
+
+def test_pattern_search_stops_on_function_tolerance() -> None:
+    s = _search("pattern_search", max_evaluations=1000, function_tol=0.5, mesh_tol=1e-6)
+    _drive(s, _bowl([0.1, 0.2, 0.3, 0.4]), n_obj=4)
+    assert s.stop_reason_ == "function_tol"
+
+
+def test_pattern_search_stops_on_its_budget() -> None:
+    s = _search("pattern_search", max_evaluations=20, function_tol=0.0, mesh_tol=1e-9)
+    asked = _drive(s, _bowl([0.1, 0.2, 0.3, 0.4]), n_obj=4)
+    assert s.stop_reason_ == "budget"
+    assert len(asked) == 20
+
+
+def test_pattern_search_reaches_the_boundary() -> None:
+    s = _search("pattern_search", max_evaluations=2000, function_tol=0.0, mesh_tol=1e-4)
+    _drive(s, _bowl([0.0, 0.0, 1.0]))
+    np.testing.assert_allclose(s.x_, [0, 0, 1], atol=1e-3)
+
+
+# -------------------------------------------------------------------- CMA-ES
+def test_cmaes_asks_popsize_batches_and_stops_on_budget() -> None:
+    s = _search("cmaes", popsize=5, max_evaluations=23, tol_fun=0.0, tol_x=0.0)
+    asked = _drive(s, _bowl([0.1, 0.2, 0.3, 0.4]), n_obj=4)
+    assert s.stop_reason_ == "budget"
+    assert len(asked) == 20  # four generations; a fifth would exceed 23
+
+
+def test_cmaes_stops_on_tol_fun() -> None:
+    s = _search("cmaes", popsize=4, max_evaluations=1000, tol_fun=1e-3, tol_x=0.0)
+    _drive(s, lambda w: [1.0], n_obj=3)
+    assert s.stop_reason_ == "tolfun"
+
+
+def test_cmaes_stops_on_tol_x_near_the_minimum() -> None:
+    s = _search("cmaes", popsize=6, max_evaluations=5000, tol_fun=0.0, tol_x=1e-2)
+    target = np.array([0.1, 0.2, 0.3, 0.4])
+    asked = _drive(s, lambda w: [float(np.sum((w - target) ** 2))], n_obj=4)
+    assert s.stop_reason_ == "tolx"
+    assert np.abs(asked[-6:].mean(axis=0) - target).sum() < 0.05
+
+
+# ------------------------------------------------------------------- NSGA-II
+def test_nsga2_front_and_failed_evaluations_as_infeasible() -> None:
+    s = _search("nsga2", pop_size=8, max_evaluations=80)
+    rng_fail = {}
+
+    def two_terms(w):
+        k = tuple(np.round(w, 12))
+        fail = rng_fail.setdefault(k, w[0] > 0.8)
+        return [1e3, 1e3] if fail else [float(np.sum((w - [1, 0, 0]) ** 2)),
+                                          float(np.sum((w - [0, 1, 0]) ** 2))]
+
+    s.start(3, 0, fit_labels=["dev_a", "dev_b"])
+    asked = []
+    while len(W := s.ask()):
+        fit = np.array([two_terms(w) for w in W])
+        s.tell(W, fit, failed=fit[:, 0] >= 1e3)
+        asked.append(W)
+    assert s.stop_reason_ == "budget"
+    assert sum(len(W) for W in asked) == 80
+    opt = s.algorithm_.opt
+    assert len(opt) >= 5
+    # the survivors are all feasible (the failed ones are constraint-dominated)
+    assert np.all(opt.get("G") < 0)
+
+
+def test_nsga2_needs_two_deviation_terms() -> None:
+    s = _search("nsga2")
+    with pytest.raises(InputError, match="at least 2"):
+        s.start(3, 0, fit_labels=["dev"])
+
+
+# --------------------------------------------------------------- bad input
+@pytest.mark.parametrize(
+    ("search", "message"),
+    [
+        ('name = "pattern_search"\ninitial_weights = [0.5, 0.5, 0.5]', "must sum to 1"),
+        ('name = "pattern_search"\ninitial_weights = [1.2, -0.1, -0.1]', "must be >= 0"),
+        ('name = "pattern_search"\nmax_evaluations = 0', "max_evaluations must be an integer >= 1"),
+        ('name = "cmaes"\nmax_evaluations = -3', "max_evaluations must be an integer >= 1"),
+        ('name = "cmaes"\npopsize = 1', "popsize must be an integer >= 2"),
+        ('name = "nsga2"', "needs at least 2"),
+    ],
+)
+def test_bad_search_settings_are_one_line_errors_exit_2(search: str, message: str,
+                                                        tmp_path: Path) -> None:
+    text = re.sub(r'\[search\]\nname = "lattice"\ndivisions = 6', "[search]\n" + search,
+                  QUICKSTART).replace('"{data}', f'"{ROOT}/data')
+    study = tmp_path / "bad.toml"
+    study.write_text(text, encoding="utf-8")
+    out = tmp_path / "bad.h5"
+    proc = subprocess.run([sys.executable, "-m", "paretogait", "study", "run", str(study),
+                           "--out", str(out)], capture_output=True, text=True, timeout=120,
+                          check=False)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), proc.stderr
+    assert message in lines[0]
+    assert not out.exists()
+
+
+# -------------------------------------------------- whole studies, toy twin
+def _toy_study(tmp_path: Path, search: str, executor: str = "serial") -> Path:
+    text = re.sub(r'\[search\]\nname = "lattice"\ndivisions = 6', "[search]\n" + search,
+                  QUICKSTART)
+    text = text.replace('kind = "process"\nworkers = 2', f'kind = "{executor}"')
+    p = tmp_path / "study.toml"
+    p.write_text(text, encoding="utf-8")
+    return p
+
+
+@pytest.mark.parametrize(
+    "search",
+    [
+        'name = "pattern_search"\ninitial_weights = [0.6, 0.2, 0.2]\nmax_evaluations = 150',
+        'name = "cmaes"\npopsize = 6\nmax_evaluations = 150\nsigma0 = 0.7',
+    ],
+)
+def test_search_recovers_the_toy_twin_weights(search: str, tmp_path: Path) -> None:
+    study = _toy_study(tmp_path, search)
+    summary = Study.from_file(study, out=tmp_path / "s.h5").run(progress=False)
+    st = open_study(tmp_path / "s.h5")
+    best = st.best()
+    assert best is not None
+    assert summary.best_eval_id == best.eval_id
+    assert best.dev < 0.01
+    # The toy twin is not identifiable in every direction: while the anchor (0, 0)
+    # weighs little the predicted point stays on the segment x0 + x1 = 1, so
+    # several weights predict the reference.  What must be recovered is the gait:
+    A = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]
+    np.testing.assert_allclose(twin_point(best.w, A), twin_point(W_TWIN, A), atol=2e-3)
+    assert summary.n_failed == 0
+
+
+def test_nsga2_study_stores_a_front_in_deviation_space(tmp_path: Path) -> None:
+    text = QUICKSTART.replace(
+        '[[reference.metrics]]\nname = "rms_sd"\nlabel = "dev_curve"\nquantities = ["toy_x0", '
+        '"toy_x1"]',
+        '[[reference.metrics]]\nname = "rms_sd"\nlabel = "dev_x0"\nquantities = ["toy_x0"]\n\n'
+        '[[reference.metrics]]\nname = "rms_sd"\nlabel = "dev_x1"\nquantities = ["toy_x1"]')
+    text = re.sub(r'\[search\]\nname = "lattice"\ndivisions = 6',
+                  '[search]\nname = "nsga2"\npop_size = 8\nmax_evaluations = 48', text)
+    text = text.replace('kind = "process"\nworkers = 2', 'kind = "serial"')
+    p = tmp_path / "study.toml"
+    p.write_text(text, encoding="utf-8")
+    Study.from_file(p, out=tmp_path / "s.h5").run(progress=False)
+    st = open_study(tmp_path / "s.h5")
+    assert len(st.rows("search")) <= 48
+    front = st.pareto_deviation
+    assert len(front) >= 1
+    rows = np.flatnonzero(np.isin(st.columns["eval_id"], front))
+    dev = st.columns["deviations"][rows]
+    # nothing stored dominates a front member
+    alldev = st.columns["deviations"][st.rows("search")]
+    for d in dev:
+        assert not np.any(np.all(alldev <= d, axis=1) & np.any(alldev < d, axis=1))
