@@ -569,3 +569,18 @@ class Metric(Plugin):
     @abstractmethod
     def _evaluate(self, trajectory: Trajectory, reference: Any, model: Model) -> float: ...
 
+    def report(self, trajectory: Trajectory, reference: Any,
+               model: Model) -> dict[str, dict[str, float]]:
+        """Per-quantity figures behind the deviation (``{quantity: {figure: value}}``).
+
+        Optional (``{}`` by default); ``rms_sd`` reports ``term``, ``r2``,
+        ``rmse`` and ``rmse_sd``.  The runner stores them with the evaluation
+        (as ``info`` figures ``dev.<label>.<quantity>.<figure>``).
+        """
+        return {str(q): {str(k): float(v) for k, v in figs.items()}
+                for q, figs in self._report(trajectory, reference, model).items()}
+
+    def _report(self, trajectory: Trajectory, reference: Any,
+                model: Model) -> dict[str, dict[str, float]]:
+        return {}
+

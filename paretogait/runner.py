@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 import sys
 import time
 import zlib
@@ -244,6 +245,14 @@ class Task:
     normalize: bool = True
     metrics: list[Metric] = field(default_factory=list)
     reference: Any = None
+    #: The ``[[reference.metrics]]`` labels (``dev_ja``...), one per metric.
+    metric_labels: list[str] = field(default_factory=list)
+
+
+def report_key(label: str, quantity: str, figure: str) -> str:
+    """The ``info`` key of a per-quantity deviation figure: ``dev.<label>.<quantity>.<figure>``."""
+    clean = [re.sub(r"[^A-Za-z0-9_\-]", "_", str(x)) for x in (label, quantity, figure)]
+    return "dev." + ".".join(clean)
 
 
 @dataclass
@@ -273,6 +282,14 @@ def run_task(task: Task) -> TaskResult:
                     m.evaluate(result.trajectory, task.reference, task.problem.model)
                     for m in task.metrics
                 ])
+                labels = task.metric_labels or [f"m{i}" for i in range(len(task.metrics))]
+                figures = dict(result.info or {})
+                for label, m in zip(labels, task.metrics):
+                    for q, figs in m.report(result.trajectory, task.reference,
+                                            task.problem.model).items():
+                        for fig, value in figs.items():
+                            figures[report_key(label, q, fig)] = value
+                result.info = figures
             except Exception as exc:  # stored as a failed evaluation, with the reason
                 result = SolveResult(
                     state="FAIL", F=result.F, status="metric_error",
@@ -354,6 +371,8 @@ class Study:
             plugins=b.plugins,
             problem_token=b.problem.token,
             reference_sha256=b.reference_sha256,
+            reference_units=({q: b.reference.get(q).unit for q in b.reference}
+                             if b.reference is not None else {}),
         )
 
     def _check_same_study(self, store: StudyStore) -> None:
@@ -464,7 +483,8 @@ class Study:
                     for k, w in todo.items():
                         seed = weight_seed(spec.study.seed, w)
                         task = Task(b.solver, b.problem, w, seed, "search",
-                                    self._nearest(done, w), True, b.metrics, b.reference)
+                                    self._nearest(done, w), True, b.metrics, b.reference,
+                                    b.metric_labels)
                         pending[executor.submit(run_task, task)] = (k, w, next_id, seed)
                         next_id += 1
                     while pending:
@@ -523,7 +543,7 @@ class Study:
                 continue
             seed = weight_seed(self.spec.study.seed, w)
             task = Task(b.solver, anchor_problem, w, seed, "anchor", None, False, b.metrics,
-                        b.reference)
+                        b.reference, b.metric_labels)
             pending[executor.submit(run_task, task)] = (w, eval_id, seed)
             eval_id += 1
         while pending:

@@ -103,6 +103,29 @@ _INFO_KEY = re.compile(r"^[A-Za-z0-9_.\-]{1,100}$")
 _VECTOR_COLUMNS = {"w": "n_obj", "F": "n_obj", "F_norm": "n_obj", "deviations": "n_dev"}
 
 
+def _csv_rows(st: StoredStudy, info: dict[int, dict[str, float]]) -> tuple[list[str], list[list]]:
+    cols = st.columns
+    info_keys = sorted({k for figures in info.values() for k in figures})
+    best = st.best()
+    header = ["eval_id", "role", "state", "best"]
+    header += [f"w_{n}" for n in st.objective_names] + [f"F_{n}" for n in st.objective_names]
+    header += [f"Fnorm_{n}" for n in st.objective_names] + [f"dev_{m}" for m in st.metric_labels]
+    header += ["status", "message", "iterations", "wall_time", "worker", "seed", "distance"]
+    header += [f"info_{k}" for k in info_keys]
+    rows = []
+    for i in range(st.n):
+        figures = info.get(int(cols["eval_id"][i]), {})
+        rows.append(
+            [cols["eval_id"][i], cols["role"][i], cols["state"][i],
+             int(best is not None and best.row == i), *cols["w"][i],
+             *cols["F"][i], *cols["F_norm"][i], *cols["deviations"][i], cols["status"][i],
+             cols["message"][i], cols["iterations"][i], cols["wall_time"][i],
+             cols["worker"][i], cols["seed"][i], cols["distance"][i],
+             *[figures.get(k, "") for k in info_keys]]
+        )
+    return header, rows
+
+
 @dataclass(frozen=True)
 class BestEvaluation:
     """The best evaluation of a study (see :meth:`StoredStudy.best`)."""
@@ -143,6 +166,31 @@ class StoredStudy:
     def rows(self, role: str | None = None) -> np.ndarray:
         roles = self.columns["role"]
         return np.arange(self.n) if role is None else np.flatnonzero(roles == role)
+
+    def to_csv(self, folder: str | Path,
+               info: dict[int, dict[str, float]] | None = None) -> tuple[Path, Path]:
+        """Write ``evaluations.csv`` (one row per evaluation, ``best`` = 1 on the row
+        :meth:`best` picks, ``info_*`` columns for ``info``) and ``pareto.csv``
+        (``front,eval_id``) into ``folder``; returns both paths."""
+        import csv
+
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        header, rows = _csv_rows(self, info or {})
+        path = folder / "evaluations.csv"
+        with path.open("w", newline="", encoding="utf-8") as fh:
+            wr = csv.writer(fh)
+            wr.writerow(header)
+            wr.writerows(rows)
+        pareto = folder / "pareto.csv"
+        with pareto.open("w", newline="", encoding="utf-8") as fh:
+            wr = csv.writer(fh)
+            wr.writerow(["front", "eval_id"])
+            for front, ids in (("objective", self.pareto_objective),
+                               ("deviation", self.pareto_deviation)):
+                for e in ids:
+                    wr.writerow([front, int(e)])
+        return path, pareto
 
     def best(self) -> BestEvaluation | None:
         """The best evaluation: THE rule, used by the runner, ``study show`` and exports.
@@ -249,7 +297,8 @@ class StudyStore:
     def create(cls, path: str | Path, *, study_text: str, study_name: str,
                objective_names: Sequence[str], metric_labels: Sequence[str],
                plugins: list[dict[str, Any]], problem_token: str,
-               reference_sha256: str = "") -> StudyStore:
+               reference_sha256: str = "",
+               reference_units: dict[str, str] | None = None) -> StudyStore:
         h5py = _h5py()
         path = Path(path)
         if path.exists():
@@ -271,6 +320,7 @@ class StudyStore:
         a["metric_labels"] = json.dumps(list(metric_labels))
         a["plugins"] = json.dumps(plugins, default=str)
         a["reference_sha256"] = reference_sha256
+        a["reference_units"] = json.dumps(dict(reference_units or {}))
         n_obj, n_dev = len(objective_names), len(metric_labels)
         ev = h5.create_group("evaluations")
         ev.attrs["n_committed"] = 0
@@ -563,6 +613,19 @@ class StudyStore:
         for path, a, _ in self._ragged_for(eval_id):
             if path.startswith("info/"):
                 out[path.split("/", 1)[1]] = float(self.h5["ragged"][path][0, a])
+        return out
+
+    def read_report(self, eval_id: int) -> dict[str, dict[str, dict[str, float]]]:
+        """Per-quantity deviation figures of an evaluation: ``{label: {quantity: {figure: v}}}``.
+
+        Read from the ``info`` figures ``dev.<label>.<quantity>.<figure>`` the
+        runner stores (see ``Metric.report``); ``{}`` when there are none.
+        """
+        out: dict[str, dict[str, dict[str, float]]] = {}
+        for key, value in self.read_info(eval_id).items():
+            parts = key.split(".")
+            if len(parts) == 4 and parts[0] == "dev":
+                out.setdefault(parts[1], {}).setdefault(parts[2], {})[parts[3]] = value
         return out
 
     def read_info_table(self) -> dict[int, dict[str, float]]:

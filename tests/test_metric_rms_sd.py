@@ -180,3 +180,28 @@ def test_falisse_mean_plus_one_sd() -> None:
     assert metric.evaluate(exact, ref, FakeModel()) == pytest.approx(0.0, abs=1e-12)
     off = trajectory(percent, *(to_model(q, curves[q].mean + curves[q].sd) for q in names))
     assert metric.evaluate(off, ref, FakeModel()) == pytest.approx(1.0, rel=1e-12)
+
+
+def test_report_per_quantity_hand_computed(ref: Reference) -> None:
+    # hip: error [0, 0, 0, -2] deg, sd 1: rmse 1 deg, term 1, rmse_sd 1,
+    #      R^2 = 1 - 4 / sum((m - 25)^2) = 1 - 4/500
+    # knee (mapped with scale -1, in rad): error +-1 deg, sd [1, 2, 2, 1]: rmse 1 deg,
+    #      term 1/sqrt(2.5), rmse_sd = sqrt((1 + 1/4 + 1/4 + 1)/4), R^2 = 1 - 4/1868.75
+    hip = to_model("hip_flexion", np.array([10, 20, 30, 42.0]))
+    knee = to_model("knee_angle", np.array([-4, -11, -59, -21.0]))
+    metric = RmsSd(quantities=["hip_flexion", "knee_angle"])
+    traj = trajectory(GRID, hip, knee)
+    rep = metric.report(traj, ref, FakeModel())
+    assert set(rep) == {"hip_flexion", "knee_angle"}
+    h, k = rep["hip_flexion"], rep["knee_angle"]
+    assert h["term"] == pytest.approx(1.0, rel=1e-12)
+    assert h["rmse"] == pytest.approx(1.0, rel=1e-12)  # deg, the reference's unit
+    assert h["rmse_sd"] == pytest.approx(1.0, rel=1e-12)
+    assert h["r2"] == pytest.approx(1 - 4 / 500, rel=1e-12)
+    assert k["term"] == pytest.approx(1 / math.sqrt(2.5), rel=1e-12)
+    assert k["rmse"] == pytest.approx(1.0, rel=1e-12)
+    assert k["rmse_sd"] == pytest.approx(math.sqrt(0.625), rel=1e-12)
+    assert k["r2"] == pytest.approx(1 - 4 / 1868.75, rel=1e-12)
+    # the metric is the mean of the eq.-5 terms
+    assert metric.evaluate(traj, ref, FakeModel()) == pytest.approx(
+        (h["term"] + k["term"]) / 2, rel=1e-12)

@@ -221,3 +221,36 @@ def test_nsga2_study_stores_a_front_in_deviation_space(tmp_path: Path) -> None:
     alldev = st.columns["deviations"][st.rows("search")]
     for d in dev:
         assert not np.any(np.all(alldev <= d, axis=1) & np.any(alldev < d, axis=1))
+
+
+def test_deviation_report_is_stored_and_shown(tmp_path: Path) -> None:
+    from paretogait.storage import StudyStore
+
+    study = _toy_study(tmp_path, 'name = "fixed"\nweights = [[0.5, 0.25, 0.25], '
+                                 '[0.1666666666666667, 0.3333333333333333, 0.5]]')
+    out = tmp_path / "s.h5"
+    Study.from_file(study, out=out).run(progress=False)
+    with StudyStore.open(out, "r") as store:
+        st = store.read()
+        best = st.best()
+        report = store.read_report(best.eval_id)
+        worse = [int(e) for e in st.columns["eval_id"][st.rows("search")] if e != best.eval_id]
+        report_worse = store.read_report(worse[0])
+    np.testing.assert_allclose(best.w, W_TWIN, atol=1e-9)
+    assert set(report) == {"dev_curve"} and set(report["dev_curve"]) == {"toy_x0", "toy_x1"}
+    figs = report["dev_curve"]["toy_x0"]
+    assert set(figs) == {"term", "r2", "rmse", "rmse_sd"}
+    assert figs["term"] < 1e-3 and figs["r2"] > 0.999
+    # the stored deviation is the mean of the stored per-quantity terms
+    terms = [report_worse["dev_curve"][q]["term"] for q in ("toy_x0", "toy_x1")]
+    row = int(np.flatnonzero(st.columns["eval_id"] == worse[0])[0])
+    assert st.columns["deviations"][row][0] == pytest.approx(np.mean(terms), rel=1e-12)
+    # constant SD 0.1: the RMSE in SD units is the RMSE / 0.1
+    for q in ("toy_x0", "toy_x1"):
+        f = report_worse["dev_curve"][q]
+        assert f["rmse_sd"] == pytest.approx(f["rmse"] / 0.1, rel=1e-9)
+    proc = subprocess.run([sys.executable, "-m", "paretogait", "study", "show", str(out)],
+                          capture_output=True, text=True, timeout=120, check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert f"best: evaluation {best.eval_id}" in proc.stdout
+    assert "per quantity" in proc.stdout and "toy_x1" in proc.stdout and "R^2" in proc.stdout

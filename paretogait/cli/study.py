@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import csv
+import json
 from pathlib import Path
 
 import numpy as np
@@ -61,10 +61,12 @@ def show(
     from rich.markup import escape
     from rich.table import Table
 
-    from paretogait.storage import open_study
+    from paretogait.storage import StudyStore
 
-    with user_errors():
-        st = open_study(study)
+    with user_errors(), StudyStore.open(study, "r") as store:
+        st = store.read()
+        best_ev = st.best()
+        report = store.read_report(best_ev.eval_id) if best_ev is not None else {}
     if st.being_written:
         typer.echo(_being_written_note(study), err=True)
     cols = st.columns
@@ -89,21 +91,55 @@ def show(
     console.print(table)
     if st.n > limit:
         console.print(f"... {st.n - limit} more rows (--limit)")
-    search = st.rows("search")
-    dev = cols["deviations"][search]
-    if dev.shape[1] and search.size:
-        total = dev.sum(axis=1)
-        if np.isfinite(total).any():
-            i = search[int(np.nanargmin(np.where(np.isfinite(total), total, np.nan)))]
-            console.print(f"best: evaluation {cols['eval_id'][i]} w={_fmt(cols['w'][i])} "
-                          f"deviation {np.nansum(cols['deviations'][i]):.4g} "
-                          f"({escape(', '.join(st.metric_labels))} = "
-                          f"{_fmt(cols['deviations'][i])})")
-    console.print(f"Pareto front (objectives): {len(st.pareto_objective)} evaluations: "
-                  f"{', '.join(str(x) for x in st.pareto_objective[:40])}"
-                  + (" ..." if len(st.pareto_objective) > 40 else ""))
-    if len(st.pareto_deviation):
-        console.print(f"Pareto front (deviations): {', '.join(str(x) for x in st.pareto_deviation)}")
+    best = st.best()
+    if best is not None:
+        console.print(f"best: evaluation {best.eval_id} w={_fmt(best.w)} deviation "
+                      f"{best.dev:.4g} ({escape(', '.join(st.metric_labels))} = "
+                      f"{_fmt(best.deviations)})")
+        if report:
+            units = json.loads(str(a.get("reference_units", "{}")) or "{}")
+            rt = Table(title=f"deviation of evaluation {best.eval_id}, per quantity")
+            for c in ("term", "quantity", "eq.-5 term", "R^2", "RMSE", "unit", "RMSE [SD]"):
+                rt.add_column(c)
+            for label, quantities in report.items():
+                for q, figs in quantities.items():
+                    rt.add_row(escape(label), escape(q), _num(figs.get("term")),
+                               _num(figs.get("r2")), _num(figs.get("rmse")),
+                               escape(str(units.get(q, ""))), _num(figs.get("rmse_sd")))
+            console.print(rt)
+    _print_front(console, st, "objective", st.pareto_objective)
+    _print_front(console, st, "deviation", st.pareto_deviation)
+
+
+def _num(x: float | None) -> str:
+    return "" if x is None else ("nan" if not np.isfinite(x) else f"{x:.4g}")
+
+
+def _print_front(console, st, name: str, ids: np.ndarray, limit: int = 40) -> None:
+    """A Pareto front as a table of its evaluations (weights, F, deviations)."""
+    from rich.markup import escape
+    from rich.table import Table
+
+    if name == "deviation" and not len(ids):
+        return
+    cols = st.columns
+    if name == "objective":
+        console.print(f"Pareto front (objectives): {len(ids)} evaluations: "
+                      f"{', '.join(str(x) for x in ids[:limit])}"
+                      + (" ..." if len(ids) > limit else ""))
+        return
+    table = Table(title=f"Pareto front in deviation space: {len(ids)} non-dominated evaluations")
+    for c in ("id", "w", *st.metric_labels, "dev"):
+        table.add_column(escape(c))
+    rows = np.flatnonzero(np.isin(cols["eval_id"], ids))
+    rows = rows[np.argsort(cols["deviations"][rows].sum(axis=1), kind="stable")]
+    for r in rows[:limit]:
+        d = cols["deviations"][r]
+        table.add_row(str(cols["eval_id"][r]), _fmt(cols["w"][r]), *[_num(x) for x in d],
+                      _num(float(d.sum())))
+    console.print(table)
+    if len(rows) > limit:
+        console.print(f"... {len(rows) - limit} more front members")
 
 
 @app.command("export")
@@ -133,30 +169,5 @@ def export(
         csv_dir.mkdir(parents=True, exist_ok=True)
     if st.being_written:
         typer.echo(_being_written_note(study), err=True)
-    cols = st.columns
-    info_keys = sorted({k for figures in info.values() for k in figures})
-    header = ["eval_id", "role", "state"]
-    header += [f"w_{n}" for n in st.objective_names] + [f"F_{n}" for n in st.objective_names]
-    header += [f"Fnorm_{n}" for n in st.objective_names] + [f"dev_{m}" for m in st.metric_labels]
-    header += ["status", "message", "iterations", "wall_time", "worker", "seed", "distance"]
-    header += [f"info_{k}" for k in info_keys]
-    path = csv_dir / "evaluations.csv"
-    with path.open("w", newline="", encoding="utf-8") as fh:
-        wr = csv.writer(fh)
-        wr.writerow(header)
-        for i in range(st.n):
-            figures = info.get(int(cols["eval_id"][i]), {})
-            wr.writerow(
-                [cols["eval_id"][i], cols["role"][i], cols["state"][i], *cols["w"][i],
-                 *cols["F"][i], *cols["F_norm"][i], *cols["deviations"][i], cols["status"][i],
-                 cols["message"][i], cols["iterations"][i], cols["wall_time"][i],
-                 cols["worker"][i], cols["seed"][i], cols["distance"][i],
-                 *[figures.get(k, "") for k in info_keys]]
-            )
-    with (csv_dir / "pareto.csv").open("w", newline="", encoding="utf-8") as fh:
-        wr = csv.writer(fh)
-        wr.writerow(["front", "eval_id"])
-        for front, ids in (("objective", st.pareto_objective), ("deviation", st.pareto_deviation)):
-            for e in ids:
-                wr.writerow([front, int(e)])
-    typer.echo(f"wrote {path} and {csv_dir / 'pareto.csv'} ({st.n} evaluations)")
+    path, pareto = st.to_csv(csv_dir, info=info)
+    typer.echo(f"wrote {path} and {pareto} ({st.n} evaluations)")

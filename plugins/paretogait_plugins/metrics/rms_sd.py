@@ -69,6 +69,16 @@ class RmsSd(Metric):
         return list(q)
 
     def _evaluate(self, trajectory: Trajectory, reference: Any, model: Model) -> float:
+        figures = self._figures(trajectory, reference, model)
+        return float(np.mean([f["term"] for f in figures.values()]))
+
+    def _report(self, trajectory: Trajectory, reference: Any,
+                model: Model) -> dict[str, dict[str, float]]:
+        return self._figures(trajectory, reference, model)
+
+    def _figures(self, trajectory: Trajectory, reference: Any,
+                 model: Model) -> dict[str, dict[str, float]]:
+        """Per quantity: ``term``, ``r2``, ``rmse`` (reference unit), ``rmse_sd`` (SD units)."""
         names = self._check_quantities()
         if not isinstance(reference, Reference):
             raise InputError(
@@ -88,8 +98,9 @@ class RmsSd(Metric):
                 f"{reference.source} has none (OpenSim .sto/.mot files hold means only; use a "
                 f"tidy CSV with an sd column)"
             )
-        curves = model_curves(ref.resample(trajectory.percent), model)
-        devs = []
+        resampled = ref.resample(trajectory.percent)
+        curves = model_curves(resampled, model)
+        out: dict[str, dict[str, float]] = {}
         for q in names:
             signal, channel, mean, sd = curves[q]
             try:
@@ -106,5 +117,18 @@ class RmsSd(Metric):
                 raise ReferenceError_(
                     f"metric rms_sd: the SD of {q!r} is zero over the whole grid; cannot normalise"
                 )
-            devs.append(float(np.sqrt(np.mean(np.square(mean - sim)))) / rms_sd)
-        return float(np.mean(devs))
+            err = mean - sim
+            rmse_model = float(np.sqrt(np.mean(np.square(err))))
+            # the reference's own SD, in its own unit: rms(sd_ref) / rms(sd_model)
+            # is the unit conversion (mapping scales mean and SD alike)
+            sd_ref = np.asarray(resampled.get(q).sd, dtype=float)
+            to_ref = float(np.sqrt(np.mean(np.square(sd_ref)))) / rms_sd
+            ss_tot = float(np.sum(np.square(mean - mean.mean())))
+            pos = sd > 0
+            out[q] = {
+                "term": rmse_model / rms_sd,
+                "r2": 1.0 - float(np.sum(np.square(err))) / ss_tot if ss_tot > 0 else float("nan"),
+                "rmse": rmse_model * to_ref,
+                "rmse_sd": float(np.sqrt(np.mean(np.square(err[pos] / sd[pos])))),
+            }
+        return out
