@@ -113,6 +113,10 @@ class NormalizationSection(_Strict):
     kind: Literal["anchors", "none", "fixed"] = "anchors"
     utopia: list[float] | None = None
     nadir: list[float] | None = None
+    #: kind = "anchors": take the anchors of this earlier study file (same problem).
+    anchors_from: str | None = None
+    #: kind = "anchors": reuse and fill the user anchor cache (see paretogait.anchors).
+    cache: bool = True
 
     @model_validator(mode="after")
     def _fixed(self) -> NormalizationSection:
@@ -120,6 +124,8 @@ class NormalizationSection(_Strict):
             raise ValueError("kind = 'fixed' needs both 'utopia' and 'nadir'")
         if self.kind != "fixed" and (self.utopia is not None or self.nadir is not None):
             raise ValueError("'utopia' and 'nadir' are only allowed with kind = 'fixed'")
+        if self.kind != "anchors" and self.anchors_from is not None:
+            raise ValueError("'anchors_from' is only allowed with kind = 'anchors'")
         return self
 
 

@@ -81,6 +81,8 @@ class BuiltStudy:
     plugins: list[dict[str, Any]]
     #: SHA-256 (hex) of the reference file's bytes; ``""`` without ``[reference]``.
     reference_sha256: str = ""
+    #: What the anchor solves depend on (see :mod:`paretogait.anchors`).
+    anchor_token: str = ""
 
     @property
     def n_obj(self) -> int:
@@ -227,8 +229,10 @@ def _build(spec: StudySpec) -> BuiltStudy:
     for i, obj in enumerate(objectives):
         if not obj.plugin_name:
             obj.plugin_name = names[i]
+    from paretogait.anchors import anchor_token
+
     return BuiltStudy(spec, model, objectives, problem, solver, search, metrics, labels,
-                      reference, plugins, reference_sha256)
+                      reference, plugins, reference_sha256, anchor_token(plugins))
 
 
 # ---------------------------------------------------------------------- tasks
@@ -300,6 +304,18 @@ def run_task(task: Task) -> TaskResult:
     return TaskResult(result, deviations, worker_id())
 
 
+def _slim_result(cols: dict[str, np.ndarray], row: int) -> SolveResult:
+    """A stored row's result from the columns alone (no solution, info or trajectory)."""
+    ok = str(cols["state"][row]) == "COMPLETE"
+    return SolveResult(
+        state="COMPLETE" if ok else "FAIL",
+        F=np.asarray(cols["F"][row], dtype=float) if ok else np.array([]),
+        status=str(cols["status"][row]), message=str(cols["message"][row]),
+        iterations=int(cols["iterations"][row]), wall_time=float(cols["wall_time"][row]),
+        F_norm=np.asarray(cols["F_norm"][row], dtype=float) if ok else None,
+    )
+
+
 # ---------------------------------------------------------------------- study
 @dataclass
 class StudySummary:
@@ -345,6 +361,8 @@ class Study:
             raise StoreError(
                 f"{self.path} already exists; continue it with --resume or choose another --out"
             )
+        if spec.normalization.kind == "anchors" and spec.normalization.anchors_from:
+            self._reused_anchors()  # a wrong anchors_from is an error before any file is made
 
     @classmethod
     def from_file(cls, path: str | Path, *, out: str | Path | None = None,
@@ -373,6 +391,7 @@ class Study:
             reference_sha256=b.reference_sha256,
             reference_units=({q: b.reference.get(q).unit for q in b.reference}
                              if b.reference is not None else {}),
+            anchor_token=b.anchor_token,
         )
 
     def _check_same_study(self, store: StudyStore) -> None:
@@ -431,22 +450,27 @@ class Study:
         try:
             cols = store.read_columns()
             done: dict[tuple[Any, ...], Evaluation] = {}
+            # slim results from the columns (one bulk read); warm-start solutions are
+            # read from the file only for the evaluation a new solve starts from
             for row in range(len(cols["eval_id"])):
-                result = store.read_result(row, cols)
                 ev = Evaluation(
                     eval_id=int(cols["eval_id"][row]), w=np.asarray(cols["w"][row]),
-                    result=result, deviations=np.asarray(cols["deviations"][row]),
+                    result=_slim_result(cols, row), deviations=np.asarray(cols["deviations"][row]),
                     role=str(cols["role"][row]), worker=str(cols["worker"][row]),
                     seed=int(cols["seed"][row]),
                 )
                 done[weight_key(ev.w, ev.role)] = ev
+            self._store = store
             next_id = int(cols["eval_id"].max()) + 1 if len(cols["eval_id"]) else 0
             n_new = {"search": 0, "anchor": 0}
             reporter = _Reporter(progress, spec.study.name)
 
             def store_one(ev: Evaluation) -> None:
                 store.append(ev, store_trajectory=spec.storage.trajectories)
-                ev.result.trajectory = None  # keep the runner's memory small
+                # keep the runner's memory small: the solution is read back from the
+                # file when a new solve is warm-started from it
+                ev.result.trajectory = None
+                ev.result.solution = {}
                 done[weight_key(ev.w, ev.role)] = ev
                 n_new[ev.role] = n_new.get(ev.role, 0) + 1
                 reporter.stored(ev, store.n_committed)
@@ -459,9 +483,18 @@ class Study:
                 if spec.normalization.kind == "anchors":
                     norm = store.read_normalization()
                     if norm is None:
-                        norm = self._anchors(executor, done, store_one, lambda: next_id)
-                        next_id = max(next_id, max(e.eval_id for e in done.values()) + 1)
-                        store.write_normalization(norm, kind="anchors")
+                        norm, source = self._reused_anchors()
+                        if norm is None:
+                            norm = self._anchors(executor, done, store_one, lambda: next_id)
+                            next_id = max(next_id, max(e.eval_id for e in done.values()) + 1)
+                            source = "solved"
+                            if spec.normalization.cache:
+                                from paretogait import anchors
+
+                                F = np.array([done[weight_key(np.eye(b.n_obj)[i], "anchor")]
+                                              .result.F for i in range(b.n_obj)])
+                                anchors.write_cached(b.anchor_token, norm, F, str(self.path))
+                        store.write_normalization(norm, kind="anchors", source=source)
                     b.problem.normalization = norm
                 elif store.read_normalization() is None:
                     store.write_normalization(b.problem.normalization, kind=spec.normalization.kind)
@@ -501,6 +534,24 @@ class Study:
             store.close()
         return self._summary(stored, n_new, time.perf_counter() - t0)
 
+    def _reused_anchors(self) -> tuple[Normalization | None, str]:
+        """Anchors of the same problem from ``anchors_from`` or the user cache (or none)."""
+        from paretogait import anchors
+
+        b, norm_spec = self.built, self.spec.normalization
+        if norm_spec.anchors_from:
+            path = self.spec.resolve(norm_spec.anchors_from)
+            try:
+                norm = anchors.from_study(path, b.anchor_token, b.n_obj)
+            except StoreError as exc:
+                raise ConfigError(f"normalization.anchors_from: {exc}") from None
+            return norm, f"study:{path}"
+        if norm_spec.cache:
+            hit = anchors.read_cached(b.anchor_token, b.n_obj)
+            if hit is not None:
+                return hit[0], f"cache:{hit[1]}"
+        return None, ""
+
     def _evaluation(self, fut: Future, eval_id: int, w: np.ndarray, role: str,
                     seed: int) -> Evaluation:
         try:
@@ -513,17 +564,29 @@ class Study:
                               "", seed)
 
     def _nearest(self, done: dict[tuple[Any, ...], Evaluation], w: np.ndarray) -> SolveResult | None:
+        """The solution of the completed search evaluation with the nearest weights.
+
+        Held in memory (a result not yet stored) or read back from the study file.
+        """
+        store = getattr(self, "_store", None)
+
+        def has(ev: Evaluation) -> bool:
+            return bool(ev.result.solution) or (store is not None
+                                                and store.has_solution(ev.eval_id))
+
         best, best_d = None, np.inf
         for ev in done.values():
-            if ev.role != "search" or ev.state != "COMPLETE" or not ev.result.solution:
+            if ev.role != "search" or ev.state != "COMPLETE":
                 continue
             d = float(np.linalg.norm(ev.w - w))
-            if d < best_d:
-                best, best_d = ev.result, d
+            if d < best_d and has(ev):
+                best, best_d = ev, d
         if best is None:
             return None
-        return SolveResult(state=best.state, F=best.F, status=best.status,
-                           solution=best.solution, F_norm=best.F_norm)
+        r = best.result
+        solution = r.solution or store.read_solution(best.eval_id)
+        return SolveResult(state=r.state, F=r.F, status=r.status, solution=solution,
+                           F_norm=r.F_norm)
 
     def _anchors(self, executor: Any, done: dict[tuple[Any, ...], Evaluation],
                  store_one: Callable[[Evaluation], None],

@@ -150,6 +150,8 @@ class StoredStudy:
     #: True when another process held the file open for writing (a running
     #: study) and it was read without HDF5 file locking.
     being_written: bool = False
+    #: Where the normalisation came from (``solved``, ``study:<path>``, ``cache:<path>``...).
+    normalization_source: str = ""
 
     @property
     def n(self) -> int:
@@ -291,6 +293,9 @@ class StudyStore:
         #: Opened read-only without file locking while another process writes it.
         self.being_written = being_written
         self._ids: tuple[int, set[int]] | None = None
+        self._index: tuple[int, dict[int, list[tuple[str, int, int]]]] | None = None
+        #: Pareto fronts kept in memory between appends: name -> (eval_ids, vectors).
+        self._fronts: dict[str, tuple[list[int], list[np.ndarray]]] | None = None
 
     # ----------------------------------------------------------- open/create
     @classmethod
@@ -298,7 +303,8 @@ class StudyStore:
                objective_names: Sequence[str], metric_labels: Sequence[str],
                plugins: list[dict[str, Any]], problem_token: str,
                reference_sha256: str = "",
-               reference_units: dict[str, str] | None = None) -> StudyStore:
+               reference_units: dict[str, str] | None = None,
+               anchor_token: str = "") -> StudyStore:
         h5py = _h5py()
         path = Path(path)
         if path.exists():
@@ -321,6 +327,7 @@ class StudyStore:
         a["plugins"] = json.dumps(plugins, default=str)
         a["reference_sha256"] = reference_sha256
         a["reference_units"] = json.dumps(dict(reference_units or {}))
+        a["anchor_token"] = anchor_token
         n_obj, n_dev = len(objective_names), len(metric_labels)
         ev = h5.create_group("evaluations")
         ev.attrs["n_committed"] = 0
@@ -387,14 +394,27 @@ class StudyStore:
     def n_committed(self) -> int:
         return int(self.h5["evaluations"].attrs["n_committed"])
 
-    def write_normalization(self, norm: Normalization, *, kind: str) -> None:
+    def write_normalization(self, norm: Normalization, *, kind: str, source: str = "") -> None:
+        """``source`` says where anchors came from (``solved``, ``study:...``, ``cache:...``)."""
         if "normalization" in self.h5:
             del self.h5["normalization"]
         g = self.h5.create_group("normalization")
         g.attrs["kind"] = kind
+        _set_fixed_text(g.attrs, "source", source or kind)
         g.create_dataset("utopia", data=np.asarray(norm.utopia, dtype=float))
         g.create_dataset("nadir", data=np.asarray(norm.nadir, dtype=float))
         self.h5.flush()
+
+    def normalization_kind(self) -> str:
+        if "normalization" not in self.h5:
+            return ""
+        return _attr_text(self.h5["normalization"].attrs.get("kind", ""))
+
+    def normalization_source(self) -> str:
+        """Where the normalisation came from (``""`` for files written before it was recorded)."""
+        if "normalization" not in self.h5:
+            return ""
+        return _attr_text(self.h5["normalization"].attrs.get("source", ""))
 
     def read_normalization(self) -> Normalization | None:
         if "normalization" not in self.h5:
@@ -545,23 +565,70 @@ class StudyStore:
         if index_rows:
             idx.attrs["n_committed"] = m + len(index_rows)
         g.attrs["n_committed"] = n + 1
-        self._write_pareto()
+        self._update_pareto(ev, F, dev)
         self.h5.flush()
+        if self._ids is not None and self._ids[0] == n:
+            self._ids[1].add(int(ev.eval_id))
+            self._ids = (n + 1, self._ids[1])
+        if self._index is not None and self._index[0] == m:
+            table = self._index[1]
+            for e, a, b, path in index_rows:
+                table.setdefault(int(e), []).append((path, a, b))
+            self._index = (m + len(index_rows), table)
 
     def _write_pareto(self) -> None:
+        """Recompute both Pareto fronts from every committed row (on open for appending)."""
         cols = self.read_columns(["eval_id", "state", "role", "F", "deviations"])
         ok = np.flatnonzero((cols["state"] == "COMPLETE") & (cols["role"] == "search"))
-        front_obj = cols["eval_id"][ok[non_dominated(cols["F"][ok])]] if ok.size else []
-        dev = cols["deviations"][ok]
-        if dev.shape[1] and ok.size:
-            front_dev = cols["eval_id"][ok[non_dominated(dev)]]
-        else:
-            front_dev = np.zeros(0, dtype=int)
-        for name, ids in (("objective", front_obj), ("deviation", front_dev)):
-            ds = self.h5["pareto"][name]
-            ds.resize(len(ids), axis=0)
-            if len(ids):
-                ds[:] = np.asarray(ids, dtype=int)
+        fronts: dict[str, tuple[list[int], list[np.ndarray]]] = {}
+        for name, values in (("objective", cols["F"]), ("deviation", cols["deviations"])):
+            if values.shape[1] and ok.size:
+                rows = ok[non_dominated(values[ok])]
+            else:
+                rows = np.zeros(0, dtype=int)
+            fronts[name] = ([int(e) for e in cols["eval_id"][rows]],
+                            [np.asarray(values[r], dtype=float) for r in rows])
+        self._fronts = fronts
+        for name in fronts:
+            self._store_front(name)
+
+    def _store_front(self, name: str) -> None:
+        assert self._fronts is not None
+        ids = self._fronts[name][0]
+        ds = self.h5["pareto"][name]
+        ds.resize(len(ids), axis=0)
+        if len(ids):
+            ds[:] = np.asarray(ids, dtype=int)
+
+    def _update_pareto(self, ev: Evaluation, F: np.ndarray, dev: np.ndarray) -> None:
+        """Add one appended evaluation to the fronts (no recomputation over the file).
+
+        The same rule as :func:`paretogait.pareto.non_dominated`: completed
+        search evaluations with finite values; a point enters unless a front
+        member dominates it, and pushes out the members it dominates;
+        duplicates are all kept.
+        """
+        if self._fronts is None:
+            self._write_pareto()
+            return
+        if ev.role != "search" or ev.result.state != "COMPLETE":
+            return
+        for name, v in (("objective", F), ("deviation", dev)):
+            v = np.asarray(v, dtype=float)
+            if v.size == 0 or not np.all(np.isfinite(v)):
+                continue
+            ids, vecs = self._fronts[name]
+            if vecs:
+                P = np.array(vecs)
+                if np.any(np.all(P <= v, axis=1) & np.any(P < v, axis=1)):
+                    continue
+                keep = ~(np.all(v <= P, axis=1) & np.any(v < P, axis=1))
+                ids = [e for e, k in zip(ids, keep) if k]
+                vecs = [x for x, k in zip(vecs, keep) if k]
+            ids.append(int(ev.eval_id))  # fronts list eval_ids in row order
+            vecs.append(v)
+            self._fronts[name] = (ids, vecs)
+            self._store_front(name)
 
     # ------------------------------------------------------------------ read
     def read_columns(self, names: Sequence[str] | None = None) -> dict[str, np.ndarray]:
@@ -579,6 +646,7 @@ class StudyStore:
             pareto_objective=np.asarray(p["objective"][:]),
             pareto_deviation=np.asarray(p["deviation"][:]),
             being_written=self.being_written,
+            normalization_source=self.normalization_source(),
         )
 
     def _committed_ids(self) -> set[int]:
@@ -587,18 +655,43 @@ class StudyStore:
             self._ids = (n, set(self.read_columns(["eval_id"])["eval_id"].tolist()))
         return self._ids[1]
 
+    def _ragged_index(self) -> dict[int, list[tuple[str, int, int]]]:
+        """``eval_id -> [(path, start, stop)]`` of every committed evaluation.
+
+        Read in bulk, once (each index column in one read), and kept up to
+        date by :meth:`append`: reading one evaluation's ragged data never
+        scans the index again.
+        """
+        m = int(self.h5["ragged_index"].attrs["n_committed"])
+        if self._index is not None and self._index[0] == m:
+            return self._index[1]
+        idx = self.h5["ragged_index"]
+        committed = self._committed_ids()
+        ids = np.asarray(idx["eval_id"][:m])
+        starts = np.asarray(idx["start"][:m])
+        stops = np.asarray(idx["stop"][:m])
+        raw = np.asarray(idx["name"][:m])
+        names = {}
+        table: dict[int, list[tuple[str, int, int]]] = {}
+        for e, a, b, nm in zip(ids.tolist(), starts.tolist(), stops.tolist(), raw.tolist()):
+            if e not in committed:
+                continue
+            name = names.get(nm)
+            if name is None:
+                name = names[nm] = nm.decode("utf-8", "replace") if isinstance(nm, bytes) \
+                    else str(nm)
+            table.setdefault(e, []).append((name, a, b))
+        self._index = (m, table)
+        return table
+
     def _ragged_for(self, eval_id: int) -> Iterator[tuple[str, int, int]]:
         if eval_id not in self._committed_ids():
             return  # not a committed evaluation (its index rows, if any, are left over)
-        idx = self.h5["ragged_index"]
-        m = int(idx.attrs["n_committed"])
-        ids = np.asarray(idx["eval_id"][:m])
-        rows = np.flatnonzero(ids == eval_id)
-        names = _decode(idx["name"][:m])
-        starts = np.asarray(idx["start"][:m])
-        stops = np.asarray(idx["stop"][:m])
-        for r in rows:
-            yield str(names[r]), int(starts[r]), int(stops[r])
+        yield from self._ragged_index().get(int(eval_id), [])
+
+    def has_solution(self, eval_id: int) -> bool:
+        """True when the evaluation stored a warm-start solution."""
+        return any(p.startswith("solution/") for p, _, _ in self._ragged_for(eval_id))
 
     def read_solution(self, eval_id: int) -> dict[str, np.ndarray]:
         out = {}
@@ -630,20 +723,30 @@ class StudyStore:
 
     def read_info_table(self) -> dict[int, dict[str, float]]:
         """``read_info`` of every committed evaluation that reported info, by ``eval_id``."""
-        idx = self.h5["ragged_index"]
-        m = int(idx.attrs["n_committed"])
-        committed = self._committed_ids()
-        names = _decode(idx["name"][:m])
-        ids = np.asarray(idx["eval_id"][:m])
-        starts = np.asarray(idx["start"][:m])
-        out: dict[int, dict[str, float]] = {}
         ragged = self.h5["ragged"]
-        data = {p: np.asarray(ragged[p][0]) for p in set(names.tolist()) if p.startswith("info/")}
-        for r in range(m):
-            path = str(names[r])
-            if path in data and int(ids[r]) in committed:
-                key = path.split("/", 1)[1]
-                out.setdefault(int(ids[r]), {})[key] = float(data[path][starts[r]])
+        data: dict[str, np.ndarray] = {}
+        out: dict[int, dict[str, float]] = {}
+        for e, pieces in self._ragged_index().items():
+            for path, a, _ in pieces:
+                if path.startswith("info/"):
+                    arr = data.get(path)
+                    if arr is None:
+                        arr = data[path] = np.asarray(ragged[path][0])
+                    out.setdefault(e, {})[path.split("/", 1)[1]] = float(arr[a])
+        return out
+
+    def read_solutions(self) -> dict[int, dict[str, np.ndarray]]:
+        """The warm-start solutions of every committed evaluation, read in bulk."""
+        ragged = self.h5["ragged"]
+        data: dict[str, np.ndarray] = {}
+        out: dict[int, dict[str, np.ndarray]] = {}
+        for e, pieces in self._ragged_index().items():
+            for path, a, b in pieces:
+                if path.startswith("solution/"):
+                    arr = data.get(path)
+                    if arr is None:
+                        arr = data[path] = np.asarray(ragged[path][0])
+                    out.setdefault(e, {})[path.split("/", 1)[1]] = arr[a:b].copy()
         return out
 
     def read_trajectory(self, eval_id: int) -> Trajectory | None:

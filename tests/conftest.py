@@ -14,6 +14,11 @@ from pathlib import Path
 import pytest
 
 
+@pytest.fixture(autouse=True)
+def _private_anchor_cache(tmp_path_factory, monkeypatch):
+    """Every test gets an empty user anchor cache (see paretogait.anchors)."""
+    monkeypatch.setenv("PARETOGAIT_CACHE_DIR", str(tmp_path_factory.mktemp("cache")))
+
 
 @pytest.fixture
 def write_study(tmp_path: Path):

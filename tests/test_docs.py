@@ -318,7 +318,9 @@ def test_other_groups_are_documented(quickstart_h5: Path) -> None:
         assert "n_committed" in f["ragged_index"].attrs
         for name in f["normalization"]:
             assert f"| dataset `{name}` | float64 `(n_obj,)` |" in norm, name
-        assert set(f["normalization"].attrs) == {"kind"} and "| attribute `kind` |" in norm
+        assert set(f["normalization"].attrs) == {"kind", "source"}
+        for attr in f["normalization"].attrs:
+            assert f"| attribute `{attr}` |" in norm, attr
         for name in f["pareto"]:
             assert f"`/pareto/{name}`" in pareto, name
         groups = set(f["ragged"])

@@ -12,6 +12,7 @@ import pytest
 
 from paretogait import Study, open_study, registry
 from paretogait.errors import InputError
+from paretogait.storage import StudyStore
 from paretogait.testing.toy import twin_point
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -224,8 +225,6 @@ def test_nsga2_study_stores_a_front_in_deviation_space(tmp_path: Path) -> None:
 
 
 def test_deviation_report_is_stored_and_shown(tmp_path: Path) -> None:
-    from paretogait.storage import StudyStore
-
     study = _toy_study(tmp_path, 'name = "fixed"\nweights = [[0.5, 0.25, 0.25], '
                                  '[0.1666666666666667, 0.3333333333333333, 0.5]]')
     out = tmp_path / "s.h5"
@@ -254,3 +253,58 @@ def test_deviation_report_is_stored_and_shown(tmp_path: Path) -> None:
     assert proc.returncode == 0, proc.stderr
     assert f"best: evaluation {best.eval_id}" in proc.stdout
     assert "per quantity" in proc.stdout and "toy_x1" in proc.stdout and "R^2" in proc.stdout
+
+
+@pytest.mark.parametrize(
+    "search",
+    [
+        'name = "pattern_search"\nmax_evaluations = 20',
+        'name = "cmaes"\npopsize = 4\nmax_evaluations = 12',
+        'name = "nsga2"\npop_size = 4\nmax_evaluations = 12',
+    ],
+)
+def test_every_search_warm_starts_from_the_nearest_completed_weights(
+    search: str, tmp_path: Path, monkeypatch
+) -> None:
+    from paretogait import runner
+
+    text = _toy_study(tmp_path, search).read_text()
+    if "nsga2" in search:
+        text = text.replace(
+            '[[reference.metrics]]\nname = "rms_sd"\nlabel = "dev_curve"\nquantities = ["toy_x0", '
+            '"toy_x1"]',
+            '[[reference.metrics]]\nname = "rms_sd"\nlabel = "a"\nquantities = ["toy_x0"]\n\n'
+            '[[reference.metrics]]\nname = "rms_sd"\nlabel = "b"\nquantities = ["toy_x1"]')
+    (tmp_path / "study.toml").write_text(text)
+    seen = []
+    real = runner.run_task
+
+    def spy(task):
+        seen.append((task.role, task.w.copy(), task.warm_start))
+        return real(task)
+
+    monkeypatch.setattr(runner, "run_task", spy)
+    study = Study.from_file(tmp_path / "study.toml", out=tmp_path / "s.h5")
+    candidates = []
+    real_nearest = study._nearest
+
+    def nearest_spy(done, w):
+        completed = [(ev.eval_id, ev.w.copy()) for ev in done.values()
+                     if ev.role == "search" and ev.state == "COMPLETE"]
+        candidates.append(completed)
+        return real_nearest(done, w)
+
+    monkeypatch.setattr(study, "_nearest", nearest_spy)
+    study.run(progress=False)
+    search_tasks = [t for t in seen if t[0] == "search"]
+    assert len(search_tasks) >= 8 and len(candidates) == len(search_tasks)
+    with StudyStore.open(tmp_path / "s.h5", "r") as store:
+        n_warm = 0
+        for (_, w, warm), completed in zip(search_tasks, candidates):
+            if not completed:
+                assert warm is None
+                continue
+            n_warm += 1
+            nearest = min(completed, key=lambda c: float(np.linalg.norm(c[1] - w)))[0]
+            np.testing.assert_array_equal(warm.solution["x"], store.read_solution(nearest)["x"])
+    assert n_warm >= len(search_tasks) // 3

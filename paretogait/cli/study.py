@@ -77,8 +77,9 @@ def show(
                   f"{st.n} rows")
     console.print(f"objectives: {escape(', '.join(st.objective_names))}")
     if st.normalization is not None:
+        source = f" ({escape(st.normalization_source)})" if st.normalization_source else ""
         console.print(f"normalisation: utopia {_fmt(st.normalization.utopia)} "
-                      f"nadir {_fmt(st.normalization.nadir)}")
+                      f"nadir {_fmt(st.normalization.nadir)}{source}")
     table = Table(title="evaluations")
     for c in ("id", "role", "state", "w", "F", "deviations", "iter", "wall [s]", "status"):
         table.add_column(c)
