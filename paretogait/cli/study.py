@@ -100,7 +100,7 @@ def show(
         if report:
             units = json.loads(str(a.get("reference_units", "{}")) or "{}")
             rt = Table(title=f"deviation of evaluation {best.eval_id}, per quantity")
-            for c in ("term", "quantity", "eq.-5 term", "R^2", "RMSE", "unit", "RMSE [SD]"):
+            for c in ("metric", "quantity", "eq.-5 term", "R^2", "RMSE", "unit", "RMSE [SD]"):
                 rt.add_column(c)
             for label, quantities in report.items():
                 for q, figs in quantities.items():
