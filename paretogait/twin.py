@@ -38,7 +38,7 @@ import numpy as np
 
 from paretogait.errors import InputError, ParetogaitError
 
-__all__ = ["SD_FLOOR", "main", "twin_csv"]
+__all__ = ["SD_FLOOR", "interpolate_tidy", "main", "twin_csv"]
 
 #: The twin's SD is at least this fraction of the real SD's RMS over the cycle.
 SD_FLOOR = 0.1
@@ -90,6 +90,39 @@ def twin_csv(study: str | Path, eval_id: int, quantities: Sequence[str], *,
             lines.append(f"{q},{unit},{p:g},{float(f'{v:.{digits}g}') + 0.0:.{digits}g},"
                          f"{s:.{digits}g}")
     return "\n".join(lines) + "\n"
+
+
+def interpolate_tidy(a: str | Path, speed_a: float, b: str | Path, speed_b: float,
+                     speed: float, *, digits: int = 6) -> str:
+    """A tidy CSV at ``speed`` interpolated linearly in speed between two tidy CSVs.
+
+    Both files must list the same quantities, units and percent grids (the
+    Hamner 2013 files do); mean and SD are each interpolated,
+    ``x = (1 - t) x_a + t x_b`` with ``t = (speed - speed_a) / (speed_b -
+    speed_a)``.  Used for ``data/references/tidy_hamner2013_3.5ms_interpolated.csv``.
+    """
+    import csv
+
+    if not speed_a < speed <= speed_b:
+        raise InputError(f"speed {speed} must lie in ({speed_a}, {speed_b}]")
+    t = (speed - speed_a) / (speed_b - speed_a)
+
+    def rows(path: str | Path) -> list[list[str]]:
+        with open(path, newline="", encoding="utf-8") as fh:
+            return list(csv.reader(fh))
+
+    ra, rb = rows(a), rows(b)
+    if ra[0] != rb[0] or len(ra) != len(rb) or [r[:3] for r in ra] != [r[:3] for r in rb]:
+        raise InputError(f"{a} and {b} do not list the same quantities, units and percents")
+    i_mean, i_sd = ra[0].index("mean"), ra[0].index("sd")
+    out = [",".join(ra[0])]
+    for x, y in zip(ra[1:], rb[1:]):
+        row = list(x)
+        for i in (i_mean, i_sd):
+            v = (1 - t) * float(x[i]) + t * float(y[i])
+            row[i] = f"{float(f'{v:.{digits}g}') + 0.0:.{digits}g}"
+        out.append(",".join(row))
+    return "\n".join(out) + "\n"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
