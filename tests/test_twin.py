@@ -7,7 +7,7 @@ prediction becomes a tidy reference (paretogait.twin, SD rule of
 data/references/README.md), and pattern_search and cmaes, started from equal
 weights, must find w* within 0.1 in L1 distance.  The anchors are solved
 once, by the study that makes the reference, and reused by both searches
-(the anchor cache).
+(``[normalization] anchors_from``).
 """
 
 from __future__ import annotations
@@ -27,19 +27,23 @@ QUANTITIES = ["hip_flexion", "knee_angle", "ankle_angle", "grf_vertical", "grf_a
               "hip_moment", "knee_moment", "ankle_moment"]
 
 
-def _reduced(search: str, reference: str) -> str:
+def _reduced(search: str, reference: str, anchors_from: Path | None = None) -> str:
     text = (ROOT / "studies" / "twin_walking.toml").read_text(encoding="utf-8")
+    # anchors: solved by the source study (not written to the user's cache), then reused
+    norm = "[normalization]\ncache = false\n"
+    if anchors_from is not None:
+        norm += f'anchors_from = "{anchors_from}"\n'
+    text = text.replace("[reference]", norm + "\n[reference]", 1)
     text = text.replace("mesh_intervals = 50", "mesh_intervals = 10")
     text = re.sub(r'\[\[objectives\]\]\nname = "soft_max_activation"\n\n', "", text)
     text = re.sub(r'\[\[objectives\]\]\nname = "arm_activation"\n\n', "", text)
-    text = re.sub(r"\[search\]\n(.*?\n)\n", "[search]\n" + search + "\n\n", text, flags=re.S)
+    text = re.sub(r"\[search\]\n(.*?\n)\n", "[search]\n" + search + "\n\n", text, flags=re.DOTALL)
     return text.replace("{data}/references/twin_walking.csv", reference)
 
 
 @pytest.fixture(scope="module")
-def twin(tmp_path_factory, monkeypatch_module) -> tuple[Path, Path]:
+def twin(tmp_path_factory) -> tuple[Path, Path]:
     tmp = tmp_path_factory.mktemp("twin")
-    monkeypatch_module.setenv("PARETOGAIT_CACHE_DIR", str(tmp / "cache"))
     src = tmp / "source.toml"
     src.write_text(_reduced(f'name = "fixed"\nweights = [{W_STAR}]',
                             str(ROOT / "data" / "references" / "tidy_falisse2019.csv")))
@@ -53,19 +57,12 @@ def twin(tmp_path_factory, monkeypatch_module) -> tuple[Path, Path]:
     return tmp, ref
 
 
-@pytest.fixture(scope="module")
-def monkeypatch_module():
-    mp = pytest.MonkeyPatch()
-    yield mp
-    mp.undo()
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize(
     "search",
     [
-        "name = \"pattern_search\"\ninitial_mesh = 0.2\nmesh_tol = 0.01\nfunction_tol = 0.0\n"
-        "max_evaluations = 14",
+        ("name = \"pattern_search\"\ninitial_mesh = 0.2\nmesh_tol = 0.01\nfunction_tol = 0.0\n"
+         "max_evaluations = 14"),
         "name = \"cmaes\"\npopsize = 4\nsigma0 = 0.8\nmax_evaluations = 16\ntol_x = 0.02",
     ],
 )
@@ -73,11 +70,11 @@ def test_reduced_twin_recovers_w_star(twin, search: str) -> None:
     tmp, ref = twin
     name = search.split('"')[1]
     study = tmp / f"{name}.toml"
-    study.write_text(_reduced(search, str(ref)))
+    study.write_text(_reduced(search, str(ref), anchors_from=tmp / "source.h5"))
     summary = Study.from_file(study, out=tmp / f"{name}.h5").run(progress=False)
-    assert summary.n_new_anchors == 0  # reused from the source study, through the cache
+    assert summary.n_new_anchors == 0  # reused from the source study
     st = open_study(tmp / f"{name}.h5")
-    assert st.normalization_source.startswith("cache:")
+    assert st.normalization_source == f"study:{tmp / 'source.h5'}"
     best = st.best()
     assert best is not None
     assert np.abs(best.w - W_STAR).sum() < 0.1, (best.w, best.dev)

@@ -35,15 +35,15 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-import argparse  # noqa: E402
-import platform  # noqa: E402
-import subprocess  # noqa: E402
-import sys  # noqa: E402
-import tempfile  # noqa: E402
-import time  # noqa: E402
-from pathlib import Path  # noqa: E402
+import argparse
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
 
-import numpy as np  # noqa: E402
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -66,7 +66,7 @@ def bench_study(args: argparse.Namespace) -> None:
 
     study = Study.from_file(args.study, out=args.out, resume=args.resume)
     t0 = time.perf_counter()
-    summary = study.run(progress=False)
+    summary = study.run(progress=None)  # one line per stored evaluation when not on a terminal
     wall = time.perf_counter() - t0
     st = open_study(study.path)
     cols = st.columns
