@@ -16,9 +16,11 @@ Order of a run:
    (``min_i J_j``) and nadir (``max_i J_j``) points, stored once per study;
 4. the search loop: ``ask`` a batch, answer weights that were already
    evaluated from the store (identical weights are never solved twice),
-   solve the others in parallel, store each result as soon as it arrives,
-   ``tell`` the batch.  Each new solve is warm-started from the stored
-   evaluation with the nearest weights.  A resumed study replays the search
+   solve the others in parallel (one task per worker in flight, the next
+   submitted when a worker is free), store each result as soon as it
+   arrives, ``tell`` the batch.  Each new solve is warm-started from the
+   stored evaluation with the nearest weights at the time it is submitted,
+   so later points of a batch start from earlier ones.  A resumed study replays the search
    from its seed: every stored evaluation is answered from the file.
 
 A failed evaluation is stored as ``FAIL`` with its reason; the search is
@@ -512,15 +514,20 @@ class Study:
                     for k, w in zip(keys, W):
                         if k not in done and k not in todo:
                             todo[k] = w
+                    # At most one task per worker in flight: each task is submitted when
+                    # a worker is free, warm-started from the nearest evaluation stored
+                    # by then (later points of a batch start from earlier ones).
+                    queue = list(todo.items())
                     pending: dict[Future, tuple[tuple[Any, ...], np.ndarray, int, int]] = {}
-                    for k, w in todo.items():
-                        seed = weight_seed(spec.study.seed, w)
-                        task = Task(b.solver, b.problem, w, seed, "search",
-                                    self._nearest(done, w), True, b.metrics, b.reference,
-                                    b.metric_labels)
-                        pending[executor.submit(run_task, task)] = (k, w, next_id, seed)
-                        next_id += 1
-                    while pending:
+                    while queue or pending:
+                        while queue and len(pending) < max(int(n_workers or 1), 1):
+                            k, w = queue.pop(0)
+                            seed = weight_seed(spec.study.seed, w)
+                            task = Task(b.solver, b.problem, w, seed, "search",
+                                        self._nearest(done, w), True, b.metrics, b.reference,
+                                        b.metric_labels)
+                            pending[executor.submit(run_task, task)] = (k, w, next_id, seed)
+                            next_id += 1
                         finished, _ = wait(list(pending), return_when=FIRST_COMPLETED)
                         for fut in finished:
                             k, w, eval_id, seed = pending.pop(fut)
