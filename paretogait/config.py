@@ -91,6 +91,8 @@ class StudySection(_Strict):
     name: str = "study"
     description: str = ""
     seed: int = Field(default=0, ge=0)
+    #: Warm-start every search solve from the nearest evaluated weights (false: cold solves).
+    warm_start: bool = True
 
 
 class ReferenceSection(_Strict):

@@ -523,9 +523,9 @@ class Study:
                         while queue and len(pending) < max(int(n_workers or 1), 1):
                             k, w = queue.pop(0)
                             seed = weight_seed(spec.study.seed, w)
-                            task = Task(b.solver, b.problem, w, seed, "search",
-                                        self._nearest(done, w), True, b.metrics, b.reference,
-                                        b.metric_labels)
+                            warm = self._nearest(done, w) if spec.study.warm_start else None
+                            task = Task(b.solver, b.problem, w, seed, "search", warm, True,
+                                        b.metrics, b.reference, b.metric_labels)
                             pending[executor.submit(run_task, task)] = (k, w, next_id, seed)
                             next_id += 1
                         finished, _ = wait(list(pending), return_when=FIRST_COMPLETED)

@@ -5,7 +5,13 @@ The walking problem of studies/twin_walking.toml, reduced to two objectives
 10-interval mesh: the lower level predicts a walk at w* = [0.3, 0.7], the
 prediction becomes a tidy reference (paretogait.twin, SD rule of
 data/references/README.md), and pattern_search and cmaes, started from equal
-weights, must find w* within 0.1 in L1 distance.  The anchors are solved
+weights, must find w* within 0.1 in L1 distance.  Every solve is cold, from
+the standing guess (``[study] warm_start = false``, ``guess = "standing"``):
+with warm starts and a reference-informed guess the predicted walk depends on
+the search's path and on the reference, not on w alone, and a first run of
+this test found dev = 35 at weights 0.09 from w* (w* itself was polled, and
+predicted another walk than the one the reference was made from).  The
+anchors are solved
 once, by the study that makes the reference, and reused by both searches
 (``[normalization] anchors_from``).
 """
@@ -34,7 +40,8 @@ def _reduced(search: str, reference: str, anchors_from: Path | None = None) -> s
     if anchors_from is not None:
         norm += f'anchors_from = "{anchors_from}"\n'
     text = text.replace("[reference]", norm + "\n[reference]", 1)
-    text = text.replace("mesh_intervals = 50", "mesh_intervals = 10")
+    text = text.replace("mesh_intervals = 50", "mesh_intervals = 10\nguess = \"standing\"")
+    text = text.replace("seed = 0\n", "seed = 0\nwarm_start = false\n", 1)
     text = re.sub(r'\[\[objectives\]\]\nname = "soft_max_activation"\n\n', "", text)
     text = re.sub(r'\[\[objectives\]\]\nname = "arm_activation"\n\n', "", text)
     text = re.sub(r"\[search\]\n(.*?\n)\n", "[search]\n" + search + "\n\n", text, flags=re.DOTALL)
@@ -61,7 +68,7 @@ def twin(tmp_path_factory) -> tuple[Path, Path]:
 @pytest.mark.parametrize(
     "search",
     [
-        ("name = \"pattern_search\"\ninitial_mesh = 0.2\nmesh_tol = 0.01\nfunction_tol = 0.0\n"
+        ("name = \"pattern_search\"\ninitial_mesh = 0.15\nmesh_tol = 0.01\nfunction_tol = 0.0\n"
          "max_evaluations = 14"),
         "name = \"cmaes\"\npopsize = 4\nsigma0 = 0.8\nmax_evaluations = 16\ntol_x = 0.02",
     ],

@@ -166,6 +166,7 @@ def bench_storage(args: argparse.Namespace) -> None:
                                reference=ROOT / "data" / "references" / "toy_twin.csv"))
     study = Study.from_file(toml, out=tmp / "scale.h5")
     b = study.built
+    W = np.array(b.search.W_)  # the weights as the study parses them (identical keys)
     path = tmp / "scale.h5"
     store = StudyStore.create(path, study_text=b.spec.source_text, study_name="storage_scale",
                               objective_names=b.problem.objective_names(),
