@@ -162,7 +162,7 @@ def test_literal_field_lists_allowed_values(extra: str, expected: str) -> None:
     ("extra", "path", "allowed"),
     [
         ('[executor]\nkindd = "serial"\n', "executor.kindd", "kind, workers, address, connect_timeout"),
-        ('[study]\nnmae = "x"\n', "study.nmae", "name, description, seed"),
+        ('[study]\nnmae = "x"\n', "study.nmae", "name, description, seed, warm_start"),
         ('[storage]\ntrajectory = true\n', "storage.trajectory", "path, trajectories"),
         ('[normalization]\nutopian = [0.0]\n', "normalization.utopian", "kind, utopia, nadir, anchors_from, cache"),
         ('[reference]\npath = "r.csv"\nfoo = 1\n', "reference.foo", "path, metrics, penalty"),
