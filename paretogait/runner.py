@@ -52,7 +52,7 @@ from paretogait.interfaces import Metric, Model, Normalization, Objective, Probl
 from paretogait.records import Evaluation, SolveResult
 from paretogait.storage import StudyStore, worker_id
 
-__all__ = ["Study", "StudySummary", "BuiltStudy", "build_study", "Task", "run_task"]
+__all__ = ["BuiltStudy", "Study", "StudySummary", "Task", "build_study", "run_task"]
 
 _ROUND = 12  # decimals of a weight vector's identity
 

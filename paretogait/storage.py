@@ -45,8 +45,15 @@ from paretogait.interfaces import Normalization
 from paretogait.pareto import non_dominated
 from paretogait.records import Evaluation, SolveResult, Trajectory
 
-__all__ = ["SCHEMA_VERSION", "FORMAT", "StudyStore", "StoredStudy", "BestEvaluation", "open_study",
-           "worker_id"]
+__all__ = [
+    "FORMAT",
+    "SCHEMA_VERSION",
+    "BestEvaluation",
+    "StoredStudy",
+    "StudyStore",
+    "open_study",
+    "worker_id",
+]
 
 SCHEMA_VERSION = 1
 FORMAT = "paretogait-study"

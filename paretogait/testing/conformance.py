@@ -43,13 +43,13 @@ from paretogait.interfaces import (
 from paretogait.records import Trajectory
 
 __all__ = [
-    "PluginContract",
+    "MetricContract",
     "ModelContract",
     "ObjectiveContract",
+    "PluginContract",
     "ScalarizationContract",
-    "SolverContract",
     "SearchContract",
-    "MetricContract",
+    "SolverContract",
 ]
 
 
