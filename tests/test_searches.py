@@ -222,6 +222,11 @@ def test_nsga2_study_stores_a_front_in_deviation_space(tmp_path: Path) -> None:
     alldev = st.columns["deviations"][st.rows("search")]
     for d in dev:
         assert not np.any(np.all(alldev <= d, axis=1) & np.any(alldev < d, axis=1))
+    proc = subprocess.run([sys.executable, "-m", "paretogait", "study", "show",
+                           str(tmp_path / "s.h5")], capture_output=True, text=True, timeout=120,
+                          check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert f"Pareto front in deviation space: {len(front)} non-dominated" in proc.stdout
 
 
 def test_deviation_report_is_stored_and_shown(tmp_path: Path) -> None:
