@@ -106,6 +106,8 @@ class StudySection(_Strict):
     name: str = "study"
     description: str = ""
     seed: int = Field(default=0, ge=0)
+    #: Warm-start every search solve from the nearest evaluated weights (false: cold solves).
+    warm_start: bool = True
 
 
 class ReferenceSection(_Strict):
@@ -128,6 +130,10 @@ class NormalizationSection(_Strict):
     kind: Literal["anchors", "none", "fixed"] = "anchors"
     utopia: list[float] | None = None
     nadir: list[float] | None = None
+    #: kind = "anchors": take the anchors of this earlier study file (same problem).
+    anchors_from: str | None = None
+    #: kind = "anchors": reuse and fill the user anchor cache (see paretogait.anchors).
+    cache: bool = True
 
     @model_validator(mode="after")
     def _fixed(self) -> NormalizationSection:
@@ -148,6 +154,8 @@ class NormalizationSection(_Strict):
                     f"nadir - utopia); not so in entr{'y' if len(low) == 1 else 'ies'} "
                     f"{', '.join(map(str, low))}"
                 )
+        if self.kind != "anchors" and self.anchors_from is not None:
+            raise ValueError("'anchors_from' is only allowed with kind = 'anchors'")
         return self
 
 

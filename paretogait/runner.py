@@ -16,9 +16,11 @@ Order of a run:
    (``min_i J_j``) and nadir (``max_i J_j``) points, stored once per study;
 4. the search loop: ``ask`` a batch, answer weights that were already
    evaluated from the store (identical weights are never solved twice),
-   solve the others in parallel, store each result as soon as it arrives,
-   ``tell`` the batch.  Each new solve is warm-started from the stored
-   evaluation with the nearest weights.  A resumed study replays the search
+   solve the others in parallel (one task per worker in flight, the next
+   submitted when a worker is free), store each result as soon as it
+   arrives, ``tell`` the batch.  Each new solve is warm-started from the
+   stored evaluation with the nearest weights at the time it is submitted,
+   so later points of a batch start from earlier ones.  A resumed study replays the search
    from its seed: every stored evaluation is answered from the file.
 
 A failed evaluation is stored as ``FAIL`` with its reason; the search is
@@ -30,6 +32,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 import sys
 import time
 import zlib
@@ -50,7 +53,7 @@ from paretogait.records import Evaluation, SolveResult
 from paretogait.storage import StudyStore, remove_empty_study, worker_id
 from paretogait.validation import validate_study
 
-__all__ = ["Study", "StudySummary", "BuiltStudy", "build_study", "Task", "run_task"]
+__all__ = ["BuiltStudy", "Study", "StudySummary", "Task", "build_study", "run_task"]
 
 _ROUND = 12  # decimals of a weight vector's identity
 
@@ -81,6 +84,8 @@ class BuiltStudy:
     plugins: list[dict[str, Any]]
     #: SHA-256 (hex) of the reference file's bytes; ``""`` without ``[reference]``.
     reference_sha256: str = ""
+    #: What the anchor solves depend on (see :mod:`paretogait.anchors`).
+    anchor_token: str = ""
 
     @property
     def n_obj(self) -> int:
@@ -133,6 +138,13 @@ def _identity_difference(stored: dict[str, Any], given: dict[str, Any]) -> str:
                 return (f"{rb['family']} plugin {rb['name']!r}: {key} = {va!r} in the file, "
                         f"{vb!r} now")
     return f"{len(a)} plugins in the file, {len(b)} now"
+
+
+def _fit_labels(metric_labels: list[str], objectives: list[Objective]) -> list[str]:
+    """What a search with ``n_fit = "any"`` is told: the deviation terms, else the objectives."""
+    if metric_labels:
+        return list(metric_labels)
+    return [o.plugin_name or type(o).__name__ for o in objectives]
 
 
 def build_study(spec: StudySpec) -> BuiltStudy:
@@ -207,7 +219,7 @@ def _build(spec: StudySpec) -> BuiltStudy:
             f"add a [reference] section with a path and metrics"
         )
     try:
-        search.start(n_obj, spec.study.seed)
+        search.start(n_obj, spec.study.seed, fit_labels=_fit_labels(labels, objectives))
     except InputError as exc:
         raise ConfigError(str(exc)) from None
 
@@ -220,8 +232,10 @@ def _build(spec: StudySpec) -> BuiltStudy:
     for i, obj in enumerate(objectives):
         if not obj.plugin_name:
             obj.plugin_name = names[i]
+    from paretogait.anchors import anchor_token
+
     return BuiltStudy(spec, model, objectives, problem, solver, search, metrics, labels,
-                      reference, plugins, reference_sha256)
+                      reference, plugins, reference_sha256, anchor_token(plugins))
 
 
 # ---------------------------------------------------------------------- tasks
@@ -238,6 +252,14 @@ class Task:
     normalize: bool = True
     metrics: list[Metric] = field(default_factory=list)
     reference: Any = None
+    #: The ``[[reference.metrics]]`` labels (``dev_ja``...), one per metric.
+    metric_labels: list[str] = field(default_factory=list)
+
+
+def report_key(label: str, quantity: str, figure: str) -> str:
+    """The ``info`` key of a per-quantity deviation figure: ``dev.<label>.<quantity>.<figure>``."""
+    clean = [re.sub(r"[^A-Za-z0-9_\-]", "_", str(x)) for x in (label, quantity, figure)]
+    return "dev." + ".".join(clean)
 
 
 @dataclass
@@ -267,6 +289,14 @@ def run_task(task: Task) -> TaskResult:
                     m.evaluate(result.trajectory, task.reference, task.problem.model)
                     for m in task.metrics
                 ])
+                labels = task.metric_labels or [f"m{i}" for i in range(len(task.metrics))]
+                figures = dict(result.info or {})
+                for label, m in zip(labels, task.metrics):
+                    for q, figs in m.report(result.trajectory, task.reference,
+                                            task.problem.model).items():
+                        for fig, value in figs.items():
+                            figures[report_key(label, q, fig)] = value
+                result.info = figures
             except Exception as exc:  # stored as a failed evaluation, with the reason
                 result = SolveResult(
                     state="FAIL", F=result.F, status="metric_error",
@@ -275,6 +305,18 @@ def run_task(task: Task) -> TaskResult:
                     trajectory=result.trajectory, solution=result.solution, info=result.info,
                 )
     return TaskResult(result, deviations, worker_id())
+
+
+def _slim_result(cols: dict[str, np.ndarray], row: int) -> SolveResult:
+    """A stored row's result from the columns alone (no solution, info or trajectory)."""
+    ok = str(cols["state"][row]) == "COMPLETE"
+    return SolveResult(
+        state="COMPLETE" if ok else "FAIL",
+        F=np.asarray(cols["F"][row], dtype=float) if ok else np.array([]),
+        status=str(cols["status"][row]), message=str(cols["message"][row]),
+        iterations=int(cols["iterations"][row]), wall_time=float(cols["wall_time"][row]),
+        F_norm=np.asarray(cols["F_norm"][row], dtype=float) if ok else None,
+    )
 
 
 # ---------------------------------------------------------------------- study
@@ -328,6 +370,8 @@ class Study:
                 f"{self.path} already exists; continue it with --resume, restart it with "
                 f"--restart-empty if it holds no completed evaluation, or choose another --out"
             )
+        if spec.normalization.kind == "anchors" and spec.normalization.anchors_from:
+            self._reused_anchors()  # a wrong anchors_from is an error before any file is made
 
     @classmethod
     def from_file(cls, path: str | Path, *, out: str | Path | None = None,
@@ -356,6 +400,9 @@ class Study:
             plugins=b.plugins,
             problem_token=b.problem.token,
             reference_sha256=b.reference_sha256,
+            reference_units=({q: b.reference.get(q).unit for q in b.reference}
+                             if b.reference is not None else {}),
+            anchor_token=b.anchor_token,
         )
 
     def _check_same_study(self, store: StudyStore) -> None:
@@ -395,6 +442,10 @@ class Study:
             if ev.state != "COMPLETE":
                 dev = np.full(len(b.metrics), penalty)
             return np.array([dev.sum()]) if b.search.n_fit == 1 else dev
+        if b.search.n_fit == 1:
+            if ev.state != "COMPLETE" or ev.result.F_norm is None:
+                return np.array([penalty])
+            return np.array([b.problem.scalarization.value(ev.result.F_norm, ev.w)])
         if ev.state != "COMPLETE" or ev.result.F_norm is None:
             return np.full(b.n_obj, penalty)
         return np.asarray(ev.result.F_norm, dtype=float)
@@ -410,22 +461,27 @@ class Study:
         try:
             cols = store.read_columns()
             done: dict[tuple[Any, ...], Evaluation] = {}
+            # slim results from the columns (one bulk read); warm-start solutions are
+            # read from the file only for the evaluation a new solve starts from
             for row in range(len(cols["eval_id"])):
-                result = store.read_result(row, cols)
                 ev = Evaluation(
                     eval_id=int(cols["eval_id"][row]), w=np.asarray(cols["w"][row]),
-                    result=result, deviations=np.asarray(cols["deviations"][row]),
+                    result=_slim_result(cols, row), deviations=np.asarray(cols["deviations"][row]),
                     role=str(cols["role"][row]), worker=str(cols["worker"][row]),
                     seed=int(cols["seed"][row]),
                 )
                 done[weight_key(ev.w, ev.role)] = ev
+            self._store = store
             next_id = int(cols["eval_id"].max()) + 1 if len(cols["eval_id"]) else 0
             n_new = {"search": 0, "anchor": 0}
             reporter = _Reporter(progress, spec.study.name)
 
             def store_one(ev: Evaluation) -> None:
                 store.append(ev, store_trajectory=spec.storage.trajectories)
-                ev.result.trajectory = None  # keep the runner's memory small
+                # keep the runner's memory small: the solution is read back from the
+                # file when a new solve is warm-started from it
+                ev.result.trajectory = None
+                ev.result.solution = {}
                 done[weight_key(ev.w, ev.role)] = ev
                 n_new[ev.role] = n_new.get(ev.role, 0) + 1
                 reporter.stored(ev, store.n_committed)
@@ -438,15 +494,25 @@ class Study:
                 if spec.normalization.kind == "anchors":
                     norm = store.read_normalization()
                     if norm is None:
-                        norm = self._anchors(executor, done, store_one, lambda: next_id)
-                        next_id = max(next_id, max(e.eval_id for e in done.values()) + 1)
-                        store.write_normalization(norm, kind="anchors")
+                        norm, source = self._reused_anchors()
+                        if norm is None:
+                            norm = self._anchors(executor, done, store_one, lambda: next_id)
+                            next_id = max(next_id, max(e.eval_id for e in done.values()) + 1)
+                            source = "solved"
+                            if spec.normalization.cache:
+                                from paretogait import anchors
+
+                                F = np.array([done[weight_key(np.eye(b.n_obj)[i], "anchor")]
+                                              .result.F for i in range(b.n_obj)])
+                                anchors.write_cached(b.anchor_token, norm, F, str(self.path))
+                        store.write_normalization(norm, kind="anchors", source=source)
                     b.problem.normalization = norm
                 elif store.read_normalization() is None:
                     store.write_normalization(b.problem.normalization, kind=spec.normalization.kind)
 
                 # ------------------------------------------------ the search
-                b.search.start(b.n_obj, spec.study.seed)
+                b.search.start(b.n_obj, spec.study.seed,
+                               fit_labels=_fit_labels(b.metric_labels, b.objectives))
                 while True:
                     W = b.search.ask()
                     if len(W) == 0:
@@ -457,25 +523,50 @@ class Study:
                     for k, w in zip(keys, W):
                         if k not in done and k not in todo:
                             todo[k] = w
+                    # At most one task per worker in flight: each task is submitted when
+                    # a worker is free, warm-started from the nearest evaluation stored
+                    # by then (later points of a batch start from earlier ones).
+                    queue = list(todo.items())
                     pending: dict[Future, tuple[tuple[Any, ...], np.ndarray, int, int]] = {}
-                    for k, w in todo.items():
-                        seed = weight_seed(spec.study.seed, w)
-                        task = Task(b.solver, b.problem, w, seed, "search",
-                                    self._nearest(done, w), True, b.metrics, b.reference)
-                        pending[executor.submit(run_task, task)] = (k, w, next_id, seed)
-                        next_id += 1
-                    while pending:
+                    while queue or pending:
+                        while queue and len(pending) < max(int(n_workers or 1), 1):
+                            k, w = queue.pop(0)
+                            seed = weight_seed(spec.study.seed, w)
+                            warm = self._nearest(done, w) if spec.study.warm_start else None
+                            task = Task(b.solver, b.problem, w, seed, "search", warm, True,
+                                        b.metrics, b.reference, b.metric_labels)
+                            pending[executor.submit(run_task, task)] = (k, w, next_id, seed)
+                            next_id += 1
                         finished, _ = wait(list(pending), return_when=FIRST_COMPLETED)
                         for fut in finished:
                             k, w, eval_id, seed = pending.pop(fut)
                             store_one(self._evaluation(fut, eval_id, w, "search", seed))
                     fitness = np.array([self._fitness(done[k]) for k in keys])
-                    b.search.tell(W, fitness)
+                    failed = np.array([done[k].state != "COMPLETE" for k in keys])
+                    b.search.tell(W, fitness, failed=failed)
                 reporter.finish()
             stored = store.read()
         finally:
             store.close()
         return self._summary(stored, n_new, time.perf_counter() - t0)
+
+    def _reused_anchors(self) -> tuple[Normalization | None, str]:
+        """Anchors of the same problem from ``anchors_from`` or the user cache (or none)."""
+        from paretogait import anchors
+
+        b, norm_spec = self.built, self.spec.normalization
+        if norm_spec.anchors_from:
+            path = self.spec.resolve(norm_spec.anchors_from)
+            try:
+                norm = anchors.from_study(path, b.anchor_token, b.n_obj)
+            except StoreError as exc:
+                raise ConfigError(f"normalization.anchors_from: {exc}") from None
+            return norm, f"study:{path}"
+        if norm_spec.cache:
+            hit = anchors.read_cached(b.anchor_token, b.n_obj)
+            if hit is not None:
+                return hit[0], f"cache:{hit[1]}"
+        return None, ""
 
     def _evaluation(self, fut: Future, eval_id: int, w: np.ndarray, role: str,
                     seed: int) -> Evaluation:
@@ -489,17 +580,29 @@ class Study:
                               "", seed)
 
     def _nearest(self, done: dict[tuple[Any, ...], Evaluation], w: np.ndarray) -> SolveResult | None:
+        """The solution of the completed search evaluation with the nearest weights.
+
+        Held in memory (a result not yet stored) or read back from the study file.
+        """
+        store = getattr(self, "_store", None)
+
+        def has(ev: Evaluation) -> bool:
+            return bool(ev.result.solution) or (store is not None
+                                                and store.has_solution(ev.eval_id))
+
         best, best_d = None, np.inf
         for ev in done.values():
-            if ev.role != "search" or ev.state != "COMPLETE" or not ev.result.solution:
+            if ev.role != "search" or ev.state != "COMPLETE":
                 continue
             d = float(np.linalg.norm(ev.w - w))
-            if d < best_d:
-                best, best_d = ev.result, d
+            if d < best_d and has(ev):
+                best, best_d = ev, d
         if best is None:
             return None
-        return SolveResult(state=best.state, F=best.F, status=best.status,
-                           solution=best.solution, F_norm=best.F_norm)
+        r = best.result
+        solution = r.solution or store.read_solution(best.eval_id)
+        return SolveResult(state=r.state, F=r.F, status=r.status, solution=solution,
+                           F_norm=r.F_norm)
 
     def _anchors(self, executor: Any, done: dict[tuple[Any, ...], Evaluation],
                  store_one: Callable[[Evaluation], None],
@@ -519,7 +622,7 @@ class Study:
                 continue
             seed = weight_seed(self.spec.study.seed, w)
             task = Task(b.solver, anchor_problem, w, seed, "anchor", None, False, b.metrics,
-                        b.reference)
+                        b.reference, b.metric_labels)
             pending[executor.submit(run_task, task)] = (w, eval_id, seed)
             eval_id += 1
         while pending:
@@ -544,13 +647,9 @@ class Study:
         cols = stored.columns
         search_rows = stored.rows("search")
         failed = int(np.sum(cols["state"][search_rows] != "COMPLETE"))
-        best_id = best_fit = None
-        if self.built.metrics and len(search_rows):
-            dev = cols["deviations"][search_rows].sum(axis=1)
-            ok = np.isfinite(dev)
-            if ok.any():
-                i = search_rows[ok][np.argmin(dev[ok])]
-                best_id, best_fit = int(cols["eval_id"][i]), float(np.nanmin(dev[ok]))
+        best = stored.best()
+        best_id = best.eval_id if best is not None else None
+        best_fit = best.dev if best is not None else None
         return StudySummary(self.path, len(search_rows), n_new.get("search", 0), failed, best_id,
                             best_fit, [int(x) for x in stored.pareto_objective], wall,
                             n_anchors=len(stored.rows("anchor")),

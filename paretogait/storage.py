@@ -49,6 +49,7 @@ from paretogait.records import Evaluation, SolveResult, Trajectory
 __all__ = [
     "FORMAT",
     "SCHEMA_VERSION",
+    "BestEvaluation",
     "StoredStudy",
     "StudyStore",
     "check_header",
@@ -113,6 +114,41 @@ _INFO_KEY = re.compile(r"^[A-Za-z0-9_.\-]{1,100}$")
 _VECTOR_COLUMNS = {"w": "n_obj", "F": "n_obj", "F_norm": "n_obj", "deviations": "n_dev"}
 
 
+def _csv_rows(st: StoredStudy, info: dict[int, dict[str, float]]) -> tuple[list[str], list[list]]:
+    cols = st.columns
+    info_keys = sorted({k for figures in info.values() for k in figures})
+    best = st.best()
+    header = ["eval_id", "role", "state", "best"]
+    header += [f"w_{n}" for n in st.objective_names] + [f"F_{n}" for n in st.objective_names]
+    header += [f"Fnorm_{n}" for n in st.objective_names] + [f"dev_{m}" for m in st.metric_labels]
+    header += ["status", "message", "iterations", "wall_time", "worker", "seed", "distance"]
+    header += [f"info_{k}" for k in info_keys]
+    rows = []
+    for i in range(st.n):
+        figures = info.get(int(cols["eval_id"][i]), {})
+        rows.append(
+            [cols["eval_id"][i], cols["role"][i], cols["state"][i],
+             int(best is not None and best.row == i), *cols["w"][i],
+             *cols["F"][i], *cols["F_norm"][i], *cols["deviations"][i], cols["status"][i],
+             cols["message"][i], cols["iterations"][i], cols["wall_time"][i],
+             cols["worker"][i], cols["seed"][i], cols["distance"][i],
+             *[figures.get(k, "") for k in info_keys]]
+        )
+    return header, rows
+
+
+@dataclass(frozen=True)
+class BestEvaluation:
+    """The best evaluation of a study (see :meth:`StoredStudy.best`)."""
+
+    eval_id: int
+    row: int
+    w: np.ndarray
+    deviations: np.ndarray
+    #: The summed deviation (seed 000, equation 4).
+    dev: float
+
+
 @dataclass
 class StoredStudy:
     """Arrays read from a study file (only committed rows)."""
@@ -127,6 +163,8 @@ class StoredStudy:
     being_written: bool = False
     #: The file it was read from (``None`` for a study built in memory).
     path: Path | None = None
+    #: Where the normalisation came from (``solved``, ``study:<path>``, ``cache:<path>``...).
+    normalization_source: str = ""
 
     @property
     def n(self) -> int:
@@ -155,6 +193,56 @@ class StoredStudy:
         from paretogait.analysis import cycles
 
         return cycles(self, eval_id, tidy=tidy)
+
+    def to_csv(self, folder: str | Path,
+               info: dict[int, dict[str, float]] | None = None) -> tuple[Path, Path]:
+        """Write ``evaluations.csv`` (one row per evaluation, ``best`` = 1 on the row
+        :meth:`best` picks, ``info_*`` columns for ``info``) and ``pareto.csv``
+        (``front,eval_id``) into ``folder``; returns both paths."""
+        import csv
+
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        header, rows = _csv_rows(self, info or {})
+        path = folder / "evaluations.csv"
+        with path.open("w", newline="", encoding="utf-8") as fh:
+            wr = csv.writer(fh)
+            wr.writerow(header)
+            wr.writerows(rows)
+        pareto = folder / "pareto.csv"
+        with pareto.open("w", newline="", encoding="utf-8") as fh:
+            wr = csv.writer(fh)
+            wr.writerow(["front", "eval_id"])
+            for front, ids in (("objective", self.pareto_objective),
+                               ("deviation", self.pareto_deviation)):
+                for e in ids:
+                    wr.writerow([front, int(e)])
+        return path, pareto
+
+    def best(self) -> BestEvaluation | None:
+        """The best evaluation: THE rule, used by the runner, ``study show`` and exports.
+
+        Among the completed search evaluations whose every deviation term is
+        finite, the one with the smallest summed deviation ``dev = sum of the
+        terms`` (seed 000, equation 4); ties go to the smaller ``eval_id``.
+        ``None`` for a study without deviations or without such an evaluation.
+        """
+        cols = self.columns
+        dev = cols["deviations"]
+        if dev.ndim != 2 or dev.shape[1] == 0 or self.n == 0:
+            return None
+        ok = (cols["role"] == "search") & (cols["state"] == "COMPLETE") \
+            & np.all(np.isfinite(dev), axis=1)
+        rows = np.flatnonzero(ok)
+        if rows.size == 0:
+            return None
+        total = dev[rows].sum(axis=1)
+        order = np.lexsort((cols["eval_id"][rows], total))
+        r = int(rows[order[0]])
+        return BestEvaluation(eval_id=int(cols["eval_id"][r]), row=r,
+                              w=np.asarray(cols["w"][r], dtype=float),
+                              deviations=np.asarray(dev[r], dtype=float),
+                              dev=float(total[order[0]]))
 
 
 def _decode(arr: Any) -> np.ndarray:
@@ -319,13 +407,18 @@ class StudyStore:
         #: Opened read-only without file locking while another process writes it.
         self.being_written = being_written
         self._ids: tuple[int, set[int]] | None = None
+        self._index: tuple[int, dict[int, list[tuple[str, int, int]]]] | None = None
+        #: Pareto fronts kept in memory between appends: name -> (eval_ids, vectors).
+        self._fronts: dict[str, tuple[list[int], list[np.ndarray]]] | None = None
 
     # ----------------------------------------------------------- open/create
     @classmethod
     def create(cls, path: str | Path, *, study_text: str, study_name: str,
                objective_names: Sequence[str], metric_labels: Sequence[str],
                plugins: list[dict[str, Any]], problem_token: str,
-               reference_sha256: str = "") -> StudyStore:
+               reference_sha256: str = "",
+               reference_units: dict[str, str] | None = None,
+               anchor_token: str = "") -> StudyStore:
         h5py = _h5py()
         path = Path(path)
         if path.exists():
@@ -350,6 +443,8 @@ class StudyStore:
         a["metric_labels"] = json.dumps(list(metric_labels))
         a["plugins"] = json.dumps(plugins, default=str)
         a["reference_sha256"] = reference_sha256
+        a["reference_units"] = json.dumps(dict(reference_units or {}))
+        a["anchor_token"] = anchor_token
         n_obj, n_dev = len(objective_names), len(metric_labels)
         ev = h5.create_group("evaluations")
         ev.attrs["n_committed"] = 0
@@ -421,14 +516,27 @@ class StudyStore:
     def n_committed(self) -> int:
         return int(self.h5["evaluations"].attrs["n_committed"])
 
-    def write_normalization(self, norm: Normalization, *, kind: str) -> None:
+    def write_normalization(self, norm: Normalization, *, kind: str, source: str = "") -> None:
+        """``source`` says where anchors came from (``solved``, ``study:...``, ``cache:...``)."""
         if "normalization" in self.h5:
             del self.h5["normalization"]
         g = self.h5.create_group("normalization")
         g.attrs["kind"] = kind
+        _set_fixed_text(g.attrs, "source", source or kind)
         g.create_dataset("utopia", data=np.asarray(norm.utopia, dtype=float), fletcher32=True)
         g.create_dataset("nadir", data=np.asarray(norm.nadir, dtype=float), fletcher32=True)
         self.h5.flush()
+
+    def normalization_kind(self) -> str:
+        if "normalization" not in self.h5:
+            return ""
+        return _attr_text(self.h5["normalization"].attrs.get("kind", ""))
+
+    def normalization_source(self) -> str:
+        """Where the normalisation came from (``""`` for files written before it was recorded)."""
+        if "normalization" not in self.h5:
+            return ""
+        return _attr_text(self.h5["normalization"].attrs.get("source", ""))
 
     def read_normalization(self) -> Normalization | None:
         if "normalization" not in self.h5:
@@ -579,23 +687,70 @@ class StudyStore:
         if index_rows:
             idx.attrs["n_committed"] = m + len(index_rows)
         g.attrs["n_committed"] = n + 1
-        self._write_pareto()
+        self._update_pareto(ev, F, dev)
         self.h5.flush()
+        if self._ids is not None and self._ids[0] == n:
+            self._ids[1].add(int(ev.eval_id))
+            self._ids = (n + 1, self._ids[1])
+        if self._index is not None and self._index[0] == m:
+            table = self._index[1]
+            for e, a, b, path in index_rows:
+                table.setdefault(int(e), []).append((path, a, b))
+            self._index = (m + len(index_rows), table)
 
     def _write_pareto(self) -> None:
+        """Recompute both Pareto fronts from every committed row (on open for appending)."""
         cols = self.read_columns(["eval_id", "state", "role", "F", "deviations"])
         ok = np.flatnonzero((cols["state"] == "COMPLETE") & (cols["role"] == "search"))
-        front_obj = cols["eval_id"][ok[non_dominated(cols["F"][ok])]] if ok.size else []
-        dev = cols["deviations"][ok]
-        if dev.shape[1] and ok.size:
-            front_dev = cols["eval_id"][ok[non_dominated(dev)]]
-        else:
-            front_dev = np.zeros(0, dtype=int)
-        for name, ids in (("objective", front_obj), ("deviation", front_dev)):
-            ds = self.h5["pareto"][name]
-            ds.resize(len(ids), axis=0)
-            if len(ids):
-                ds[:] = np.asarray(ids, dtype=int)
+        fronts: dict[str, tuple[list[int], list[np.ndarray]]] = {}
+        for name, values in (("objective", cols["F"]), ("deviation", cols["deviations"])):
+            if values.shape[1] and ok.size:
+                rows = ok[non_dominated(values[ok])]
+            else:
+                rows = np.zeros(0, dtype=int)
+            fronts[name] = ([int(e) for e in cols["eval_id"][rows]],
+                            [np.asarray(values[r], dtype=float) for r in rows])
+        self._fronts = fronts
+        for name in fronts:
+            self._store_front(name)
+
+    def _store_front(self, name: str) -> None:
+        assert self._fronts is not None
+        ids = self._fronts[name][0]
+        ds = self.h5["pareto"][name]
+        ds.resize(len(ids), axis=0)
+        if len(ids):
+            ds[:] = np.asarray(ids, dtype=int)
+
+    def _update_pareto(self, ev: Evaluation, F: np.ndarray, dev: np.ndarray) -> None:
+        """Add one appended evaluation to the fronts (no recomputation over the file).
+
+        The same rule as :func:`paretogait.pareto.non_dominated`: completed
+        search evaluations with finite values; a point enters unless a front
+        member dominates it, and pushes out the members it dominates;
+        duplicates are all kept.
+        """
+        if self._fronts is None:
+            self._write_pareto()
+            return
+        if ev.role != "search" or ev.result.state != "COMPLETE":
+            return
+        for name, v in (("objective", F), ("deviation", dev)):
+            v = np.asarray(v, dtype=float)
+            if v.size == 0 or not np.all(np.isfinite(v)):
+                continue
+            ids, vecs = self._fronts[name]
+            if vecs:
+                P = np.array(vecs)
+                if np.any(np.all(P <= v, axis=1) & np.any(P < v, axis=1)):
+                    continue
+                keep = ~(np.all(v <= P, axis=1) & np.any(v < P, axis=1))
+                ids = [e for e, k in zip(ids, keep) if k]
+                vecs = [x for x, k in zip(vecs, keep) if k]
+            ids.append(int(ev.eval_id))  # fronts list eval_ids in row order
+            vecs.append(v)
+            self._fronts[name] = (ids, vecs)
+            self._store_front(name)
 
     # ------------------------------------------------------------------ read
     def read_columns(self, names: Sequence[str] | None = None) -> dict[str, np.ndarray]:
@@ -619,6 +774,7 @@ class StudyStore:
             pareto_deviation=np.asarray(p["deviation"][:]),
             being_written=self.being_written,
             path=self.path,
+            normalization_source=self.normalization_source(),
         )
 
     def _committed_ids(self) -> set[int]:
@@ -627,18 +783,43 @@ class StudyStore:
             self._ids = (n, set(self.read_columns(["eval_id"])["eval_id"].tolist()))
         return self._ids[1]
 
+    def _ragged_index(self) -> dict[int, list[tuple[str, int, int]]]:
+        """``eval_id -> [(path, start, stop)]`` of every committed evaluation.
+
+        Read in bulk, once (each index column in one read), and kept up to
+        date by :meth:`append`: reading one evaluation's ragged data never
+        scans the index again.
+        """
+        m = int(self.h5["ragged_index"].attrs["n_committed"])
+        if self._index is not None and self._index[0] == m:
+            return self._index[1]
+        idx = self.h5["ragged_index"]
+        committed = self._committed_ids()
+        ids = np.asarray(idx["eval_id"][:m])
+        starts = np.asarray(idx["start"][:m])
+        stops = np.asarray(idx["stop"][:m])
+        raw = np.asarray(idx["name"][:m])
+        names = {}
+        table: dict[int, list[tuple[str, int, int]]] = {}
+        for e, a, b, nm in zip(ids.tolist(), starts.tolist(), stops.tolist(), raw.tolist()):
+            if e not in committed:
+                continue
+            name = names.get(nm)
+            if name is None:
+                name = names[nm] = nm.decode("utf-8", "replace") if isinstance(nm, bytes) \
+                    else str(nm)
+            table.setdefault(e, []).append((name, a, b))
+        self._index = (m, table)
+        return table
+
     def _ragged_for(self, eval_id: int) -> Iterator[tuple[str, int, int]]:
         if eval_id not in self._committed_ids():
             return  # not a committed evaluation (its index rows, if any, are left over)
-        idx = self.h5["ragged_index"]
-        m = int(idx.attrs["n_committed"])
-        ids = np.asarray(idx["eval_id"][:m])
-        rows = np.flatnonzero(ids == eval_id)
-        names = _decode(idx["name"][:m])
-        starts = np.asarray(idx["start"][:m])
-        stops = np.asarray(idx["stop"][:m])
-        for r in rows:
-            yield str(names[r]), int(starts[r]), int(stops[r])
+        yield from self._ragged_index().get(int(eval_id), [])
+
+    def has_solution(self, eval_id: int) -> bool:
+        """True when the evaluation stored a warm-start solution."""
+        return any(p.startswith("solution/") for p, _, _ in self._ragged_for(eval_id))
 
     def read_solution(self, eval_id: int) -> dict[str, np.ndarray]:
         out = {}
@@ -655,22 +836,45 @@ class StudyStore:
                 out[path.split("/", 1)[1]] = float(self.h5["ragged"][path][0, a])
         return out
 
+    def read_report(self, eval_id: int) -> dict[str, dict[str, dict[str, float]]]:
+        """Per-quantity deviation figures of an evaluation: ``{label: {quantity: {figure: v}}}``.
+
+        Read from the ``info`` figures ``dev.<label>.<quantity>.<figure>`` the
+        runner stores (see ``Metric.report``); ``{}`` when there are none.
+        """
+        out: dict[str, dict[str, dict[str, float]]] = {}
+        for key, value in self.read_info(eval_id).items():
+            parts = key.split(".")
+            if len(parts) == 4 and parts[0] == "dev":
+                out.setdefault(parts[1], {}).setdefault(parts[2], {})[parts[3]] = value
+        return out
+
     def read_info_table(self) -> dict[int, dict[str, float]]:
         """``read_info`` of every committed evaluation that reported info, by ``eval_id``."""
-        idx = self.h5["ragged_index"]
-        m = int(idx.attrs["n_committed"])
-        committed = self._committed_ids()
-        names = _decode(idx["name"][:m])
-        ids = np.asarray(idx["eval_id"][:m])
-        starts = np.asarray(idx["start"][:m])
-        out: dict[int, dict[str, float]] = {}
         ragged = self.h5["ragged"]
-        data = {p: np.asarray(ragged[p][0]) for p in set(names.tolist()) if p.startswith("info/")}
-        for r in range(m):
-            path = str(names[r])
-            if path in data and int(ids[r]) in committed:
-                key = path.split("/", 1)[1]
-                out.setdefault(int(ids[r]), {})[key] = float(data[path][starts[r]])
+        data: dict[str, np.ndarray] = {}
+        out: dict[int, dict[str, float]] = {}
+        for e, pieces in self._ragged_index().items():
+            for path, a, _ in pieces:
+                if path.startswith("info/"):
+                    arr = data.get(path)
+                    if arr is None:
+                        arr = data[path] = np.asarray(ragged[path][0])
+                    out.setdefault(e, {})[path.split("/", 1)[1]] = float(arr[a])
+        return out
+
+    def read_solutions(self) -> dict[int, dict[str, np.ndarray]]:
+        """The warm-start solutions of every committed evaluation, read in bulk."""
+        ragged = self.h5["ragged"]
+        data: dict[str, np.ndarray] = {}
+        out: dict[int, dict[str, np.ndarray]] = {}
+        for e, pieces in self._ragged_index().items():
+            for path, a, b in pieces:
+                if path.startswith("solution/"):
+                    arr = data.get(path)
+                    if arr is None:
+                        arr = data[path] = np.asarray(ragged[path][0])
+                    out.setdefault(e, {})[path.split("/", 1)[1]] = arr[a:b].copy()
         return out
 
     def read_trajectory(self, eval_id: int) -> Trajectory | None:

@@ -147,11 +147,11 @@ def test_literal_field_lists_allowed_values(extra: str, expected: str) -> None:
         ('[executor]\nkindd = "serial"\n', "executor.kindd", " (did you mean 'kind'?)",
          "kind, workers, address, connect_timeout"),
         ('[study]\nnmae = "x"\n', "study.nmae", " (did you mean 'name'?)",
-         "name, description, seed"),
+         "name, description, seed, warm_start"),
         ('[storage]\ntrajectory = true\n', "storage.trajectory", " (did you mean 'trajectories'?)",
          "path, trajectories"),
         ('[normalization]\nutopian = [0.0]\n', "normalization.utopian", " (did you mean 'utopia'?)",
-         "kind, utopia, nadir"),
+         "kind, utopia, nadir, anchors_from, cache"),
         ('[reference]\npath = "r.csv"\nfoo = 1\n', "reference.foo", "", "path, metrics, penalty"),
         ("[foo]\nx = 1\n", "foo", "",
          "study, model, objectives, scalarization, solver, search, reference, normalization, "
