@@ -165,8 +165,11 @@ def _count_search(built: BuiltStudy) -> tuple[int, bool]:
     """Replay the search with a constant fitness; count the distinct weights it asks."""
     search = copy.deepcopy(built.search)
     n_obj = built.n_obj
-    search.start(n_obj, built.spec.study.seed)
-    n_fit = 1 if search.n_fit == 1 else max(1, len(built.metrics) or n_obj)
+    from paretogait.runner import _fit_labels
+
+    search.start(n_obj, built.spec.study.seed,
+                 fit_labels=_fit_labels(list(built.metric_labels), built.objectives))
+    n_fit = search.n_fit_
     seen: set[tuple[float, ...]] = set()
     while True:
         W = search.ask()
