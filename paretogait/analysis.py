@@ -253,25 +253,17 @@ def gait_figures(ctx: StudyContext, eval_id: int, *, threshold: float = 20.0) ->
 
 
 def best_eval_id(stored: Any) -> int | None:
-    """The search evaluation with the smallest total deviation; without deviations the
-    first COMPLETE search evaluation.
-
-    A stand-in for ``StoredStudy.best()`` (added by the upper-level work): the
-    report and the export call only this function, so it is the one place to swap.
-    """
+    """The evaluation a report or an export shows by default: :meth:`StoredStudy.best`
+    (the project's one rule for "best"); for a study without deviations, the first
+    COMPLETE search evaluation (else the first COMPLETE one)."""
+    best = stored.best()
+    if best is not None:
+        return best.eval_id
     cols = stored.columns
     ok = np.flatnonzero((cols["state"] == "COMPLETE") & (cols["role"] == "search"))
     if not ok.size:
         ok = np.flatnonzero(cols["state"] == "COMPLETE")
-    if not ok.size:
-        return None
-    dev = cols["deviations"][ok]
-    if dev.shape[1]:
-        total = dev.sum(axis=1)
-        if np.isfinite(total).any():
-            return int(cols["eval_id"][ok[int(np.nanargmin(np.where(np.isfinite(total), total,
-                                                                      np.nan)))]])
-    return int(cols["eval_id"][ok[0]])
+    return int(cols["eval_id"][ok[0]]) if ok.size else None
 
 
 def _need(module: str) -> Any:
