@@ -53,14 +53,15 @@ def _register() -> None:
     import warnings
     from importlib.metadata import entry_points
 
-    from paretogait.cli import plugins, study
+    from paretogait.cli import cache, plugins, study
 
     app.add_typer(plugins.app, name="plugins")
     app.add_typer(study.app, name="study")
+    app.add_typer(cache.app, name="cache")
     # command groups of installed plugin packages (``[project.entry-points."paretogait.cli"]``,
     # e.g. ``reflex``): the core names none of them
     for ep in entry_points(group="paretogait.cli"):
-        if ep.name in ("plugins", "study"):
+        if ep.name in ("plugins", "study", "cache"):
             continue
         try:
             sub = ep.load()
