@@ -56,6 +56,13 @@ class Collocation(Solver):
       the gait studies set 1.0 (docs/collocation.md, "Physiology").
     * ``contact_threshold`` (N): vertical force above which a foot is in
       contact (gait events, stance fraction).
+    * ``min_activation``: lower bound of every muscle activation and
+      excitation (Falisse et al. 2019: 0.05; default 0.01).
+    * ``grf_penalty``, ``grf_limit`` (BW): weight of a term added to every
+      scalarised objective, the half-cycle mean of the squared smooth excess
+      of each foot's vertical GRF over ``grf_limit`` (SCONE's
+      ``MeasureGait10Grf``: 1.4 BW); 0 (default) adds nothing
+      (docs/physiology.md).
     """
 
     requires = frozenset({"casadi"})
@@ -68,6 +75,7 @@ class Collocation(Solver):
                  hessian: Literal["exact", "limited-memory"] = "exact",
                  regularization: float = 1e-3, torque_regularization: float | None = None,
                  contact_threshold: float = 20.0,
+                 min_activation: float = 0.01, grf_penalty: float = 0.0, grf_limit: float = 1.4,
                  print_level: int = 0) -> None:
         if not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
             raise InputError(f"The 'speed' parameter of collocation must be > 0 m/s; got {speed}")
@@ -86,6 +94,13 @@ class Collocation(Solver):
                 f"The 'duration' parameter of collocation must be [min, max] with "
                 f"0 < min < max (s); got {duration}"
             )
+        if not (isinstance(min_activation, (int, float)) and 0 <= min_activation < 1):
+            raise InputError(f"The 'min_activation' parameter of collocation must be in [0, 1); "
+                             f"got {min_activation}")
+        for name, value in (("grf_penalty", grf_penalty), ("grf_limit", grf_limit)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise InputError(f"The {name!r} parameter of collocation must be a finite number "
+                                 f">= 0; got {value}")
         self.speed = speed
         self.mesh_intervals = mesh_intervals
         self.scheme = scheme
@@ -97,6 +112,9 @@ class Collocation(Solver):
         self.regularization = regularization
         self.torque_regularization = torque_regularization
         self.contact_threshold = contact_threshold
+        self.min_activation = min_activation
+        self.grf_penalty = grf_penalty
+        self.grf_limit = grf_limit
         self.print_level = print_level
 
     # ----------------------------------------------------------------- build
@@ -120,7 +138,7 @@ class Collocation(Solver):
         vl, vu = np.full(nq, -20.0), np.full(nq, 20.0)
         vl[itx], vu[itx] = 0.0, 3.0 * v + 1.0  # never backwards (cf. Moco PR 4262)
         vl[ity], vu[ity] = -3.0, 3.0
-        al, au = np.full(nm, 0.01), np.ones(nm)
+        al, au = np.full(nm, float(self.min_activation)), np.ones(nm)
         tl, tu = -np.ones(na), np.ones(na)
         xl = np.concatenate([ql, vl, al, tl])
         xu = np.concatenate([qu, vu, au, tu])
@@ -142,7 +160,9 @@ class Collocation(Solver):
             problem, speed=float(self.speed), mesh_intervals=self.mesh_intervals,
             scheme=self.scheme, duration=self.duration_bounds(),
             regularization=self.regularization,
-            torque_regularization=self.torque_regularization, x_bounds=xb, u_bounds=ub,
+            torque_regularization=self.torque_regularization,
+            grf_penalty=float(self.grf_penalty), grf_limit=float(self.grf_limit),
+            x_bounds=xb, u_bounds=ub,
             x_scale=xs, u_scale=us,
         )
         base = {

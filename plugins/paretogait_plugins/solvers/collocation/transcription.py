@@ -121,7 +121,7 @@ class Transcription:
 
     def fill_accumulators(self, V: np.ndarray, p: np.ndarray) -> None:
         """Set the objective accumulators of ``V`` consistent with its trajectory."""
-        nQ = len(self.integral)
+        nQ = len(self.integral) + ("penalty" in self.fn)
         if not nQ:
             return
         parts = self.unpack(V)
@@ -129,9 +129,16 @@ class Transcription:
         n = self.n_obj
         span = np.asarray(p, dtype=float)[2 * n :][self.integral][:, None]
         integrands = self.fn["integrands"]
-        L = np.asarray(integrands.map(self.N + 1)(parts["X"], parts["U"]))[self.integral] / span
+
+        def rates(X: np.ndarray, U: np.ndarray, n: int) -> np.ndarray:
+            L = np.asarray(integrands.map(n)(X, U))[self.integral] / span
+            if "penalty" in self.fn:
+                L = np.vstack([L, np.asarray(self.fn["penalty"].map(n)(X, U)).reshape(1, n)])
+            return L
+
+        L = rates(parts["X"], parts["U"], self.N + 1)
         if self.n_mid:
-            Lm = np.asarray(integrands.map(self.N)(parts["Xm"], parts["Um"]))[self.integral] / span
+            Lm = rates(parts["Xm"], parts["Um"], self.N)
             inc = h[None, :] / 6 * (L[:, :-1] + 4 * Lm + L[:, 1:])
         else:
             inc = h[None, :] / 2 * (L[:, :-1] + L[:, 1:])
@@ -158,8 +165,28 @@ def _mirror_matrix(model: Any, nq: int, nm: int, na: int) -> tuple[np.ndarray, n
     return Mx, Mu
 
 
-def node_functions(problem: Problem) -> dict[str, Any]:
-    """SX Functions of one node: dynamics, path residual, objective integrands, signals."""
+def grf_excess(model: Any, sig: dict[str, Any], limit: float) -> Any:
+    """Sum over the sides of ``softplus(F_vertical / weight - limit)**2`` (limit in BW).
+
+    The smooth hinge ``(e + sqrt(e**2 + 1e-4)) / 2`` of the excess ``e``; the
+    contact signals and the weight come from the model contract.
+    """
+    import casadi as ca
+
+    lay = model.layout()
+    iv = 1  # contact_channels: (fore-aft, vertical)
+    total = 0
+    for side in lay.sides:
+        e = sig[side.contact][iv] / float(lay.weight) - limit
+        total = total + (0.5 * (e + ca.sqrt(e * e + 1e-4))) ** 2
+    return total
+
+
+def node_functions(problem: Problem, grf_limit: float | None = None) -> dict[str, Any]:
+    """SX Functions of one node: dynamics, path residual, objective integrands, signals.
+
+    With ``grf_limit`` (BW), also ``penalty``: :func:`grf_excess` of the node.
+    """
     import casadi as ca
 
     model = problem.model
@@ -180,7 +207,11 @@ def node_functions(problem: Problem) -> dict[str, Any]:
     names = list(model.casadi_view().signal_names)
     outs = [sig[n] for n in names]
     L = ca.vertcat(*[obj.integrand(sig) for obj in problem.objectives])
+    extra = {}
+    if grf_limit is not None:
+        extra["penalty"] = ca.Function("penalty", [x, u], [grf_excess(model, sig, grf_limit)])
     return {
+        **extra,
         "dynamics": ca.Function("dynamics", [x, u], [xdot]),
         "path": ca.Function("path", [x, u], [residual]),
         "integrands": ca.Function("integrands", [x, u], [L]),
@@ -230,7 +261,9 @@ def _collocation_blocks(blocks: BlockNLP, fn: dict[str, Any], index: dict[str, s
     p = ca.SX.sym("p", 3 * n_obj)
     x, u = xz * ca.DM(x_scale), uz * ca.DM(u_scale)
     F = fn["dynamics"](x, u) / ca.DM(x_scale)  # scaled state rates
-    R = fn["integrands"](x, u)[integral] / p[2 * n_obj :][integral] if nQ else ca.SX(0, 1)
+    R = fn["integrands"](x, u)[integral] / p[2 * n_obj :][integral] if integral else ca.SX(0, 1)
+    if "penalty" in fn:  # the GRF-excess accumulator is the last row of Q
+        R = ca.vertcat(R, fn["penalty"](x, u))
     path = fn["path"](x, u)
 
     def right(hk: Any) -> list[Any]:  # this node is the right end of an interval
@@ -275,6 +308,7 @@ def _collocation_blocks(blocks: BlockNLP, fn: dict[str, Any], index: dict[str, s
 def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, scheme: str,
                         duration: tuple[float, float], regularization: float,
                         torque_regularization: float | None = None,
+                        grf_penalty: float = 0.0, grf_limit: float = 1.4,
                         x_bounds: tuple[np.ndarray, np.ndarray],
                         u_bounds: tuple[np.ndarray, np.ndarray],
                         x_scale: np.ndarray, u_scale: np.ndarray) -> Transcription:
@@ -300,9 +334,9 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
     scal = problem.scalarization
     epigraph = bool(scal.uses_epigraph)
     hs = scheme == "hermite_simpson"
-    fn = node_functions(problem)
+    fn = node_functions(problem, grf_limit if grf_penalty > 0 else None)
     integral = [i for i, o in enumerate(problem.objectives) if o.kind == "integral"]
-    nQ = len(integral)
+    nQ = len(integral) + (1 if grf_penalty > 0 else 0)
 
     # ------------------------------------------------------------- variables
     blocks: list[tuple[str, int]] = [("X", nx * (N + 1)), ("U", nu * (N + 1)),
@@ -394,6 +428,10 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
         Uz = ca.reshape(V[index["U"]], nu, N + 1)
         f = f + (regularization * ca.sumsqr(Uz[:nq, :]) / (nq * (N + 1))
                  + w_torque * ca.sumsqr(Uz[nq + nm :, :]) / (max(na, 1) * (N + 1)))
+    if grf_penalty > 0:
+        # SCONE's penalty on vertical GRF above a limit (MeasureGait10Grf.scone:
+        # 1.4 BW, weight 10), here squared and averaged over the half cycle
+        f = f + grf_penalty * Q[nQ - 1, N] / T
     g_global = ca.vertcat(*g)
     blocks.add_global(V, p, f, g_global, blocks.rows(g_global.numel()))
 
