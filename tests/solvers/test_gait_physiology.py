@@ -14,6 +14,12 @@ run's own equal-weight solve gave stance 55.2 %, peaks 2.18 / 0.99 BW, knee
 studies/running_collocation.toml`, 2026-12-13, 4 anchors in 26 min on 2
 cores; its equal-weight solve: flight 33 %, one peak of 3.13 BW).  They are
 constants that define each test problem.
+
+Issue 12 (human-like gait): the walking study now adds the GRF-excess penalty
+(``grf_penalty = 10`` above 1.4 BW, docs/physiology.md); the criteria of
+issue 12 that its prediction meets are asserted below (``MET_WALKING``), the
+others are printed by ``tests/benchmarks/check_gait_physiology.py`` and
+listed with their measured values in docs/physiology.md.
 """
 
 from __future__ import annotations
@@ -22,12 +28,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from paretogait_plugins.solvers.collocation.physiology import (
     gait_figures,
     running_checks,
     walking_checks,
 )
+
+from paretogait.physiology import human_figures, walking_criteria
 
 pytestmark = pytest.mark.slow
 
@@ -39,6 +46,26 @@ NADIR = [8.845565707155201e-10, 0.03008142240591939, 39.542817195262295, 228408.
 #: anchors of a run of studies/running_collocation.toml (see the module docstring)
 RUN_UTOPIA = [1.7581840391677983e-13, 1.739594738645186e-08, 8.885910108124431, 5676.631263946421]
 RUN_NADIR = [0.013855070758506406, 0.3457655034004742, 505.92763016514584, 178750.39771996657]
+#: issue-12 walking criteria (paretogait.physiology.walking_criteria) that the study's prediction meets
+MET_WALKING = [
+    "R^2 hip >= 0.7",
+    "first hump at 8-25 % of the cycle",
+    "no vertical GRF above 1.5 BW",
+    "R^2 vertical GRF >= 0.6",
+    "swing knee flexion 55-75 deg",
+    "stance 58-64 % of the cycle",
+]
+
+
+def reference_of(study: str):
+    """The study's reference data (its ``[reference] path``)."""
+    from paretogait.config import load_study_file
+    from paretogait.reference import load_reference
+    from paretogait.testing import shared_data_or_skip
+
+    shared_data_or_skip()
+    spec = load_study_file(ROOT / "studies" / study)
+    return load_reference(spec.resolve(spec.reference.path))
 
 
 def solve_study(study: str, utopia: list[float], nadir: list[float]):
@@ -66,6 +93,9 @@ def test_predicted_walking_looks_like_walking() -> None:
     model, res = solve_study("walking_collocation.toml", UTOPIA, NADIR)
     assert res.state == "COMPLETE", res.message
     _assert_all(walking_checks(gait_figures(model, res.trajectory)))
+    human = walking_criteria(human_figures(model, res.trajectory, reference_of("walking_collocation.toml")))
+    _assert_all([c for c in human if c[0] in MET_WALKING])
+    assert {c[0] for c in human} >= set(MET_WALKING)
 
 
 def test_predicted_running_has_flight_and_one_grf_peak() -> None:
