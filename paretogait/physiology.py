@@ -40,7 +40,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["TERMS", "human_figures", "running_criteria", "walking_criteria"]
+__all__ = ["TERMS", "human_figures", "reflex_criteria", "run_figures", "running_criteria", "walking_criteria"]
 
 #: quantities of the three seed-000 deviation terms
 TERMS = {
@@ -176,3 +176,54 @@ def running_criteria(g: dict[str, Any]) -> list[tuple[str, bool, str]]:
         ("any impact peak lower than the active peak",
          top >= 0 and all(p < peaks[top] for i, p in enumerate(peaks) if i != top), _f(peaks)),
     ]
+
+
+def run_figures(model: Any, time: Any, q: Any, coordinate_names: Any, grf_r: Any, grf_l: Any,
+                *, skip: float = 1.0) -> dict[str, Any]:
+    """Figures of a forward simulation's raw samples (e.g. the reflex solver's 1 kHz record).
+
+    ``q`` has shape ``(n, nq)`` in ``coordinate_names`` order, ``grf_r``/``grf_l``
+    ``(n, 2)`` as ``(fore-aft, vertical)`` N.  The first ``skip`` seconds (the
+    start from a posture) are left out.  Degrees, knee flexion negative:
+    ``knee_max_deg`` (most extended), ``knee_flexion_max_deg`` (most flexed),
+    ``grf_max_bw`` (highest raw vertical GRF of either foot), ``pelvis_tilt_mean_deg``.
+    """
+    lay = model.layout()
+    t = np.asarray(time, dtype=float)
+    keep = t >= t[0] + skip
+    names = list(coordinate_names)
+    knee = np.degrees(np.asarray(q)[keep, names.index(lay.side_coordinate(0, "knee"))])
+    tilt = np.degrees(np.asarray(q)[keep, names.index(lay.base.orientation)])
+    fy = np.maximum(np.asarray(grf_r)[keep, 1], np.asarray(grf_l)[keep, 1])
+    return {
+        "knee_max_deg": float(knee.max()),
+        "knee_flexion_max_deg": float(-knee.min()),
+        "grf_max_bw": float(fy.max() / float(model.weight)),
+        "pelvis_tilt_mean_deg": float(tilt.mean()),
+    }
+
+
+def reflex_criteria(g: dict[str, Any], *, running: bool, speeds: tuple[float, float], target: float,
+                    ref_tilt_mean_deg: float | None = None) -> list[tuple[str, bool, str]]:
+    """``(criterion, holds, value)`` for reflex walking / running (issue 12), ``g`` from :func:`run_figures`.
+
+    ``speeds``: the mean speeds of the two halves of the run; ``target`` the study's speed.
+    """
+    ok_speed = all(abs(v - target) <= 0.1 * target for v in speeds)
+    out = [("speed within 10 % in both halves", ok_speed, _f(list(speeds)))]
+    if running:
+        tilt = ref_tilt_mean_deg
+        out += [
+            ("knee flexion >= 80 deg", g["knee_flexion_max_deg"] >= 80.0, _f(g["knee_flexion_max_deg"], "{:.1f}")),
+            ("vertical GRF <= 3.5 BW raw", g["grf_max_bw"] <= 3.5, _f(g["grf_max_bw"])),
+            ("pelvis tilt within 20 deg of the reference mean",
+             tilt is not None and abs(g["pelvis_tilt_mean_deg"] - tilt) <= 20.0,
+             f"{g['pelvis_tilt_mean_deg']:.1f} vs {_f(tilt, '{:.1f}')}"),
+        ]
+    else:
+        out += [
+            ("knee flexion >= 45 deg", g["knee_flexion_max_deg"] >= 45.0, _f(g["knee_flexion_max_deg"], "{:.1f}")),
+            ("vertical GRF peaks <= 1.6 BW raw", g["grf_max_bw"] <= 1.6, _f(g["grf_max_bw"])),
+            ("knee never past +5 deg", g["knee_max_deg"] <= 5.0, _f(g["knee_max_deg"], "{:.1f}")),
+        ]
+    return out

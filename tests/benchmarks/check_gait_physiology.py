@@ -1,13 +1,22 @@
-"""Does the predicted gait look like human gait?  (issue 4, "what must hold")
+"""Does the predicted gait look like human gait?  (issues 4 and 12, "what must hold")
 
-Prints every figure of the walking and running criteria (see
-``paretogait_plugins.solvers.collocation.physiology``) for the solves that
-``tests/solvers/test_gait_physiology.py`` asserts: the solver settings,
-model, objectives and reference of ``studies/walking_collocation.toml`` and
-``studies/running_collocation.toml``, equal weights, weighted Chebyshev, the
-fixed anchors of that test.  Exits 1 when a criterion fails.
+Prints every figure of the walking and running criteria for both lower levels:
 
-Run: ``taskset -c 1 env OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python tests/benchmarks/check_gait_physiology.py``
+* collocation (``paretogait_plugins.solvers.collocation.physiology``, issue 4, and
+  ``paretogait.physiology``, issue 12) for the solves that
+  ``tests/solvers/test_gait_physiology.py`` asserts: the solver settings, model,
+  objectives and reference of ``studies/walking_collocation.toml`` and
+  ``studies/running_collocation.toml``, equal weights, weighted Chebyshev, the
+  fixed anchors of that test; running is compared with Hamner 2013 at 4 m/s
+  (the study's reference is 3 m/s; the issue allows either);
+* reflex (issue 12): 10 s simulations of the stored designs of
+  ``studies/walking_reflex.toml`` and ``studies/running_reflex.toml`` (their
+  ``initial`` design), raw 1 kHz samples after the first second.
+
+Exits 1 when an issue-4 criterion fails (issue-12 criteria are reported,
+docs/physiology.md lists which hold).
+
+Run: ``taskset -c 1 env OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python tests/benchmarks/check_gait_physiology.py [--no-reflex]``
 """
 
 from __future__ import annotations
@@ -16,21 +25,44 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "solvers"))
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tests" / "solvers"))
 
-from test_gait_physiology import NADIR, RUN_NADIR, RUN_UTOPIA, UTOPIA, solve_study  # noqa: E402
-
-from paretogait_plugins.solvers.collocation.physiology import (  # noqa: E402
+from paretogait_plugins.solvers.collocation.physiology import (
     gait_figures,
     running_checks,
     walking_checks,
 )
+from test_gait_physiology import NADIR, RUN_NADIR, RUN_UTOPIA, UTOPIA, solve_study
+
+from paretogait.physiology import (
+    human_figures,
+    reflex_criteria,
+    run_figures,
+    running_criteria,
+    walking_criteria,
+)
 
 
-def main() -> int:
+def _print(checks) -> int:
+    failed = 0
+    for what, ok, value in checks:
+        print(f"  {'ok  ' if ok else 'FAIL'} {what}: {value}")
+        failed += not ok
+    return failed
+
+
+def collocation() -> bool:
+    from paretogait.reference import load_reference
+    from paretogait.testing import shared_data_or_skip
+
+    data = shared_data_or_skip()
+    refs = {"walking_collocation.toml": data / "falisse2019" / "tidy_falisse2019.csv",
+            "running_collocation.toml": data / "hamner2013" / "tidy_hamner2013_4ms.csv"}
     ok_all = True
-    for study, checks, norm in (("walking_collocation.toml", walking_checks, (UTOPIA, NADIR)),
-                                ("running_collocation.toml", running_checks, (RUN_UTOPIA, RUN_NADIR))):
+    for study, checks, human, norm in (
+            ("walking_collocation.toml", walking_checks, walking_criteria, (UTOPIA, NADIR)),
+            ("running_collocation.toml", running_checks, running_criteria, (RUN_UTOPIA, RUN_NADIR))):
         t0 = time.perf_counter()
         model, res = solve_study(study, *norm)
         wall = time.perf_counter() - t0
@@ -40,15 +72,66 @@ def main() -> int:
             ok_all = False
             continue
         g = gait_figures(model, res.trajectory)
-        print("  half cycle %.3f s; GRF peaks %s BW at %s %%; stance %.3f; flight %.2f; "
-              "swing knee flexion %.1f deg; deepest sphere %.2f cm" % (
-                  res.info["half_cycle_duration"], [round(p, 3) for p in g["peaks_bw"]],
-                  g["peak_percent"], g["stance_fraction"], g["flight_fraction"],
-                  g["knee_swing_flexion_deg"], 100 * g["max_penetration"]))
-        for what, ok, value in checks(g):
-            print(f"  {'ok  ' if ok else 'FAIL'} {what}: {value}")
-            ok_all &= ok
-    return 0 if ok_all else 1
+        print(f"  half cycle {res.info['half_cycle_duration']:.3f} s; GRF peaks "
+              f"{[round(p, 3) for p in g['peaks_bw']]} BW at {g['peak_percent']} %; stance "
+              f"{g['stance_fraction']:.3f}; flight {g['flight_fraction']:.2f}; swing knee flexion "
+              f"{g['knee_swing_flexion_deg']:.1f} deg; deepest sphere {100 * g['max_penetration']:.2f} cm")
+        print(" issue 4:")
+        ok_all &= _print(checks(g)) == 0
+        h = human_figures(model, res.trajectory, load_reference(refs[study]))
+        print(f" issue 12 (against {refs[study].name}; half cycle {res.info['half_cycle_duration']:.3f} s, "
+              f"bounds {load_duration(study)}):")
+        _print(human(h))
+        print("  R^2:", ", ".join(f"{q} {v:.2f}" for q, v in h["r2"].items()))
+        print("  dev:", ", ".join(f"{q} {v:.2f}" for q, v in h["dev"].items()))
+        print(f"  pelvis tilt mean {h['pelvis_tilt_mean_deg']:.1f} deg "
+              f"(reference {h.get('pelvis_tilt_ref_mean_deg', float('nan')):.1f})")
+    return ok_all
+
+
+def load_duration(study: str) -> list[float]:
+    from paretogait.config import load_study_file
+
+    return list(load_study_file(ROOT / "studies" / study).solver.params.get("duration", []))
+
+
+def reflex() -> None:
+    import numpy as np
+    from test_reflex_designs import half_speeds, simulate_design
+
+    from paretogait.config import load_study_file
+    from paretogait.reference import load_reference
+    from paretogait.testing import shared_data_or_skip
+
+    data = shared_data_or_skip()
+    for study, running, ref in (("walking_reflex.toml", False, data / "falisse2019" / "tidy_falisse2019.csv"),
+                                ("running_reflex.toml", True, data / "hamner2013" / "tidy_hamner2013_4ms.csv")):
+        spec = load_study_file(ROOT / "studies" / study)
+        design = Path(spec.solver.params["initial"]).name
+        t0 = time.perf_counter()
+        res, _, v = simulate_design(study, design)
+        print(f"{study} ({design}): {res.status}, {res.time_reached:.1f} s simulated in "
+              f"{time.perf_counter() - t0:.1f} s")
+        g = run_figures(res.model if hasattr(res, "model") else _model(study), res.time, res.q,
+                        res.coordinate_names, res.grf_r, res.grf_l)
+        tilt = float(np.mean(load_reference(ref).get("pelvis_tilt").mean)) if running else None  # deg
+        _print(reflex_criteria(g, running=running, speeds=half_speeds(res), target=v, ref_tilt_mean_deg=tilt))
+        print(f"  knee {-g['knee_flexion_max_deg']:.1f} .. {g['knee_max_deg']:+.1f} deg; "
+              f"pelvis tilt mean {g['pelvis_tilt_mean_deg']:.1f} deg")
+
+
+def _model(study: str):
+    from paretogait.config import load_study_file
+    from paretogait.runner import build_study
+
+    return build_study(load_study_file(ROOT / "studies" / study)).problem.model
+
+
+def main() -> int:
+    ok = collocation()
+    if "--no-reflex" not in sys.argv:
+        reflex()
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":
