@@ -1,0 +1,117 @@
+"""One row of docs/physiology.md: a study's prediction with one model or solver change (run on demand).
+
+    python tests/benchmarks/physiology_variant.py TAG [--study walking_collocation.toml]
+        [--param SECTION:KEY=VALUE ...] [--solver KEY=JSON ...] [--out DIR]
+
+``--param`` replaces the line ``KEY = ...`` of ``[SECTION]`` in a copy of
+``data/models/gait2d/parameters.toml`` (VALUE as TOML text), used as the
+model's ``parameter_file``; ``--solver`` updates a ``[solver]`` setting.
+Solves the study's first weight vector with the fixed anchors of
+``tests/solvers/test_gait_physiology.py`` and prints the issue-12 criteria
+and figures (``paretogait.physiology``) against the study's reference for
+walking and against Hamner 2013 at 4 m/s for running; writes
+``DIR/TAG.json`` (figures) and ``DIR/TAG.npz`` (the full cycle).
+
+Examples (the rows of docs/physiology.md)::
+
+    python tests/benchmarks/physiology_variant.py knee0 --param "coordinates.knee_angle:range=[-2.0944, 0.0]"
+    python tests/benchmarks/physiology_variant.py tilt --param "gait:pelvis_tilt_range=[-0.05114, 0.06807]"
+    python tests/benchmarks/physiology_variant.py softE --param "contact:stiffness=3067776.0"
+    python tests/benchmarks/physiology_variant.py minact05 --solver min_activation=0.05
+    python tests/benchmarks/physiology_variant.py base --solver grf_penalty=0   # the study before issue 12
+    python tests/benchmarks/physiology_variant.py run_pen10_l25 --study running_collocation.toml \\
+        --solver grf_penalty=10 --solver grf_limit=2.5
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tests" / "solvers"))
+
+from test_gait_physiology import NADIR, RUN_NADIR, RUN_UTOPIA, UTOPIA
+
+from paretogait.physiology import human_figures, running_criteria, walking_criteria
+
+
+def variant_parameters(edits: list[str], folder: Path) -> Path:
+    """A copy of the gait2d parameter file with ``SECTION:KEY=VALUE`` line replacements."""
+    text = (ROOT / "data" / "models" / "gait2d" / "parameters.toml").read_text()
+    for edit in edits:
+        where, value = edit.split("=", 1)
+        section, key = where.split(":", 1)
+        head = re.search(rf"^\[{re.escape(section)}\]\s*$", text, flags=re.MULTILINE)
+        if head is None:
+            raise SystemExit(f"no section [{section}] in the parameter file")
+        line = re.compile(rf"^{re.escape(key)}\s*=.*$", flags=re.MULTILINE)
+        m = line.search(text, head.end())
+        nxt = re.compile(r"^\[", flags=re.MULTILINE).search(text, head.end())
+        if m is None or (nxt is not None and m.start() > nxt.start()):
+            raise SystemExit(f"no key {key!r} in [{section}]")
+        text = text[: m.start()] + f"{key} = {value}" + text[m.end():]
+    out = folder / "parameters.toml"
+    out.write_text(text)
+    return out
+
+
+def main() -> int:
+    from paretogait.config import NormalizationSection, load_study_file
+    from paretogait.reference import load_reference
+    from paretogait.runner import build_study
+    from paretogait.testing import shared_data_or_skip
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("tag")
+    ap.add_argument("--study", default="walking_collocation.toml")
+    ap.add_argument("--param", action="append", default=[])
+    ap.add_argument("--solver", action="append", default=[])
+    ap.add_argument("--out", type=Path, default=Path("."))
+    args = ap.parse_args()
+    running = "running" in args.study
+    spec = load_study_file(ROOT / "studies" / args.study)
+    u, n = (RUN_UTOPIA, RUN_NADIR) if running else (UTOPIA, NADIR)
+    spec = spec.model_copy(update={"normalization": NormalizationSection(kind="fixed", utopia=list(u),
+                                                                         nadir=list(n))})
+    if args.solver:
+        spec = spec.with_solver_settings(**{k: json.loads(v) for k, v in (s.split("=", 1) for s in args.solver)})
+    with tempfile.TemporaryDirectory() as tmp:
+        if args.param:
+            path = variant_parameters(args.param, Path(tmp))
+            spec = spec.model_copy(update={"model": spec.model.model_copy(update={"parameter_file": str(path)})})
+        built = build_study(spec)
+        built.search.start(built.n_obj, spec.study.seed)
+        w = np.asarray(built.search.ask()[0], dtype=float)
+        t0 = time.perf_counter()
+        res = built.solver.solve(built.problem, w, normalize=True)
+    print(f"{args.tag}: {res.state} {res.status}, {res.iterations} iterations, "
+          f"{time.perf_counter() - t0:.1f} s (under load: not a benchmark)")
+    if res.state != "COMPLETE":
+        return 1
+    data = shared_data_or_skip()
+    ref = (data / "hamner2013" / "tidy_hamner2013_4ms.csv" if running
+           else spec.resolve(spec.reference.path))
+    g = human_figures(built.model, res.trajectory, load_reference(ref))
+    g["half_cycle"] = float(res.info.get("half_cycle_duration", float("nan")))
+    crit = (running_criteria if running else walking_criteria)(g)
+    for what, ok, value in crit:
+        print(f"  {'ok  ' if ok else 'FAIL'} {what}: {value}")
+    print("  R^2:", ", ".join(f"{q} {v:.2f}" for q, v in g["r2"].items()))
+    print("  dev:", ", ".join(f"{q} {v:.2f}" for q, v in g["dev"].items()))
+    print(f"  half cycle {g['half_cycle']:.3f} s; pelvis tilt mean {g['pelvis_tilt_mean_deg']:.1f} deg")
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / f"{args.tag}.json").write_text(json.dumps({**g, "criteria": crit}, indent=1, default=str))
+    np.savez(args.out / f"{args.tag}.npz", percent=res.trajectory.percent, **res.trajectory.cycle)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
