@@ -111,3 +111,33 @@ def test_running_criteria_want_the_active_peak_in_mid_stance(model) -> None:
     crit = {what: ok for what, ok, _ in running_criteria(g)}
     assert not crit["flight phase"]  # the stances overlap
     assert not crit["any impact peak lower than the active peak"]  # two equal humps
+
+
+def test_run_figures_read_raw_samples_after_the_start(model) -> None:
+    from paretogait.physiology import reflex_criteria, run_figures
+
+    lay = model.layout()
+    names = model.coordinate_names()
+    t = np.arange(0.0, 3.0, 0.001)
+    q = np.zeros((t.size, len(names)))
+    knee = names.index(lay.side_coordinate(0, "knee"))
+    q[:, knee] = np.radians(-30 + 35 * np.sin(2 * np.pi * t))  # -65 .. +5 deg
+    q[t < 1.0, knee] = np.radians(20.0)  # the start (left out)
+    q[:, names.index(lay.base.orientation)] = np.radians(-10.0)
+    W = model.weight
+    fy = np.where((t % 1.0) < 0.6, 1.2 * W, 0.0)
+    fy[np.argmin(abs(t - 1.5))] = 2.0 * W  # one raw sample
+    grf = np.stack([np.zeros_like(t), fy], axis=1)
+    g = run_figures(model, t, q, names, grf, grf * 0.5)
+    assert g["knee_max_deg"] == pytest.approx(5.0, abs=0.01)
+    assert g["knee_flexion_max_deg"] == pytest.approx(65.0, abs=0.01)
+    assert g["grf_max_bw"] == pytest.approx(2.0)
+    assert g["pelvis_tilt_mean_deg"] == pytest.approx(-10.0)
+    walk = {w: ok for w, ok, _ in reflex_criteria(g, running=False, speeds=(1.3, 1.2), target=1.3)}
+    assert walk == {"speed within 10 % in both halves": True, "knee flexion >= 45 deg": True,
+                    "vertical GRF peaks <= 1.6 BW raw": False, "knee never past +5 deg": True}
+    run = {w: ok for w, ok, _ in reflex_criteria(g, running=True, speeds=(3.5, 3.0), target=3.5,
+                                                  ref_tilt_mean_deg=-5.0)}
+    assert run == {"speed within 10 % in both halves": False, "knee flexion >= 80 deg": False,
+                   "vertical GRF <= 3.5 BW raw": True,
+                   "pelvis tilt within 20 deg of the reference mean": True}
