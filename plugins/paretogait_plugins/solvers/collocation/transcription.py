@@ -166,10 +166,11 @@ def _mirror_matrix(model: Any, nq: int, nm: int, na: int) -> tuple[np.ndarray, n
 
 
 def grf_excess(model: Any, sig: dict[str, Any], limit: float) -> Any:
-    """Sum over the sides of ``softplus(F_vertical / weight - limit)**2`` (limit in BW).
+    """Sum over the sides of ``s(F_vertical / weight - limit)**2`` (limit in BW).
 
-    The smooth hinge ``(e + sqrt(e**2 + 1e-4)) / 2`` of the excess ``e``; the
-    contact signals and the weight come from the model contract.
+    ``s(e) = (e + sqrt(e**2 + 1e-4)) / 2`` is a smooth hinge (about ``max(e, 0)``);
+    the contact signals (``Layout.contact_channels``: fore-aft, vertical) and the
+    weight come from the model contract.
     """
     import casadi as ca
 
