@@ -4,7 +4,8 @@ Prints every figure of the walking and running criteria for both lower levels:
 
 * collocation (``paretogait_plugins.solvers.collocation.physiology``, issue 4, and
   ``paretogait.physiology``, issue 12) for the solves that
-  ``tests/solvers/test_gait_physiology.py`` asserts: the solver settings, model,
+  ``tests/solvers/test_gait_physiology.py`` asserts (walking also with the
+  GRF-excess penalty, ``grf_penalty = 10`` above 1.4 BW): the solver settings, model,
   objectives and reference of ``studies/walking_collocation.toml`` and
   ``studies/running_collocation.toml``, equal weights, weighted Chebyshev, the
   fixed anchors of that test; running is compared with Hamner 2013 at 4 m/s
@@ -60,13 +61,16 @@ def collocation() -> bool:
     refs = {"walking_collocation.toml": data / "falisse2019" / "tidy_falisse2019.csv",
             "running_collocation.toml": data / "hamner2013" / "tidy_hamner2013_4ms.csv"}
     ok_all = True
-    for study, checks, human, norm in (
-            ("walking_collocation.toml", walking_checks, walking_criteria, (UTOPIA, NADIR)),
-            ("running_collocation.toml", running_checks, running_criteria, (RUN_UTOPIA, RUN_NADIR))):
+    penalty = {"grf_penalty": 10.0, "grf_limit": 1.4}
+    for study, checks, human, norm, extra in (
+            ("walking_collocation.toml", walking_checks, walking_criteria, (UTOPIA, NADIR), {}),
+            ("walking_collocation.toml", walking_checks, walking_criteria, (UTOPIA, NADIR), penalty),
+            ("running_collocation.toml", running_checks, running_criteria, (RUN_UTOPIA, RUN_NADIR), {})):
         t0 = time.perf_counter()
-        model, res = solve_study(study, *norm)
+        model, res = solve_study(study, *norm, **extra)
         wall = time.perf_counter() - t0
-        print(f"{study}: {res.state} {res.status}, {res.iterations} iterations, "
+        print(f"{study}{' with ' + str(extra) if extra else ''}: {res.state} {res.status}, "
+              f"{res.iterations} iterations, "
               f"{wall:.1f} s (IPOPT {res.info.get('t_solver', float('nan')):.1f} s)")
         if res.state != "COMPLETE":
             ok_all = False

@@ -18,7 +18,8 @@ Examples (the rows of docs/physiology.md)::
     python tests/benchmarks/physiology_variant.py tilt --param "gait:pelvis_tilt_range=[-0.05114, 0.06807]"
     python tests/benchmarks/physiology_variant.py softE --param "contact:stiffness=3067776.0"
     python tests/benchmarks/physiology_variant.py minact05 --solver min_activation=0.05
-    python tests/benchmarks/physiology_variant.py base --solver grf_penalty=0   # the study before issue 12
+    python tests/benchmarks/physiology_variant.py base                      # the study as committed
+    python tests/benchmarks/physiology_variant.py pen10 --solver grf_penalty=10
     python tests/benchmarks/physiology_variant.py run_pen10_l25 --study running_collocation.toml \\
         --solver grf_penalty=10 --solver grf_limit=2.5
 """

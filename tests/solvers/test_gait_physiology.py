@@ -15,11 +15,13 @@ studies/running_collocation.toml`, 2026-12-13, 4 anchors in 26 min on 2
 cores; its equal-weight solve: flight 33 %, one peak of 3.13 BW).  They are
 constants that define each test problem.
 
-Issue 12 (human-like gait): the walking study now adds the GRF-excess penalty
-(``grf_penalty = 10`` above 1.4 BW, docs/physiology.md); the criteria of
-issue 12 that its prediction meets are asserted below (``MET_WALKING``), the
-others are printed by ``tests/benchmarks/check_gait_physiology.py`` and
-listed with their measured values in docs/physiology.md.
+Issue 12 (human-like gait, docs/physiology.md): the same walking problem
+with the GRF-excess penalty (``grf_penalty = 10`` above 1.4 BW, SCONE's
+threshold), at the same fixed anchors, meets the issue-12 criteria in
+``MET_WITH_PENALTY``; the study itself does not use the penalty (with anchors
+of its own, solved with the penalty, the equal-weight optimum crouches:
+docs/physiology.md).  Every criterion is printed by
+``tests/benchmarks/check_gait_physiology.py``.
 """
 
 from __future__ import annotations
@@ -46,8 +48,8 @@ NADIR = [8.845565707155201e-10, 0.03008142240591939, 39.542817195262295, 228408.
 #: anchors of a run of studies/running_collocation.toml (see the module docstring)
 RUN_UTOPIA = [1.7581840391677983e-13, 1.739594738645186e-08, 8.885910108124431, 5676.631263946421]
 RUN_NADIR = [0.013855070758506406, 0.3457655034004742, 505.92763016514584, 178750.39771996657]
-#: issue-12 walking criteria (paretogait.physiology.walking_criteria) that the study's prediction meets
-MET_WALKING = [
+#: issue-12 walking criteria (paretogait.physiology.walking_criteria) met with the GRF-excess penalty
+MET_WITH_PENALTY = [
     "R^2 hip >= 0.7",
     "first hump at 8-25 % of the cycle",
     "no vertical GRF above 1.5 BW",
@@ -68,8 +70,11 @@ def reference_of(study: str):
     return load_reference(spec.resolve(spec.reference.path))
 
 
-def solve_study(study: str, utopia: list[float], nadir: list[float]):
-    """Model and result of the study's solver on its first weight vector, normalised by utopia/nadir."""
+def solve_study(study: str, utopia: list[float], nadir: list[float], **solver: object):
+    """Model and result of the study's solver on its first weight vector, normalised by utopia/nadir.
+
+    ``solver``: settings that replace the study's ``[solver]`` ones.
+    """
     from paretogait.config import NormalizationSection, load_study_file
     from paretogait.runner import build_study
     from paretogait.testing import shared_data_or_skip
@@ -77,6 +82,8 @@ def solve_study(study: str, utopia: list[float], nadir: list[float]):
     shared_data_or_skip()
     spec = load_study_file(ROOT / "studies" / study)
     assert [o.name for o in spec.objectives] == OBJECTIVES
+    if solver:
+        spec = spec.with_solver_settings(**solver)
     norm = NormalizationSection(kind="fixed", utopia=list(utopia), nadir=list(nadir))
     built = build_study(spec.model_copy(update={"normalization": norm}))
     built.search.start(built.n_obj, spec.study.seed)
@@ -93,9 +100,16 @@ def test_predicted_walking_looks_like_walking() -> None:
     model, res = solve_study("walking_collocation.toml", UTOPIA, NADIR)
     assert res.state == "COMPLETE", res.message
     _assert_all(walking_checks(gait_figures(model, res.trajectory)))
+
+
+def test_the_grf_penalty_removes_the_heel_strike_spike() -> None:
+    """The walking problem with the GRF-excess penalty: no spike, stance 58-64 % (docs/physiology.md, pen10)."""
+    model, res = solve_study("walking_collocation.toml", UTOPIA, NADIR, grf_penalty=10.0, grf_limit=1.4)
+    assert res.state == "COMPLETE", res.message
+    _assert_all(walking_checks(gait_figures(model, res.trajectory)))
     human = walking_criteria(human_figures(model, res.trajectory, reference_of("walking_collocation.toml")))
-    _assert_all([c for c in human if c[0] in MET_WALKING])
-    assert {c[0] for c in human} >= set(MET_WALKING)
+    assert {c[0] for c in human} >= set(MET_WITH_PENALTY)
+    _assert_all([c for c in human if c[0] in MET_WITH_PENALTY])
 
 
 def test_predicted_running_has_flight_and_one_grf_peak() -> None:
