@@ -188,14 +188,14 @@ def test_bad_settings_are_named(kw, match):
 
 
 def test_fast_signals_equal_the_casadi_signals(problem):
-    """The CMA-ES loop's compiled path to edot, lMtilde, vM... equals the CasADi view's signals."""
-    from paretogait_plugins.solvers.reflex.record import FAST_SIGNALS, FastSignals, _signals, signals_function
+    """The CMA-ES loop's compiled path to edot, lMtilde, vM, com... equals the CasADi view's signals."""
+    from paretogait_plugins.solvers.reflex.record import FastSignals, _signals, signals_function
 
     s = FitnessSettings(speed=1.3, duration=0.6)
     d = ReflexDesign(problem.model, timestep=s.timestep)
     res = Evaluator(problem, s, d).simulate(d.space.default)
     keep = np.arange(0, len(res.time), 3)
-    names = tuple(sorted(FAST_SIGNALS))
+    names = tuple(sorted(problem.model.signals()))  # every signal: recorded ones copied, the rest compiled
     fast = _signals(problem.model, res, keep, FastSignals(problem.model, names))
     slow = _signals(problem.model, res, keep, signals_function(problem.model, names))
     assert set(fast) == set(slow) == set(names)

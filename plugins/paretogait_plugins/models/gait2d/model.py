@@ -137,6 +137,15 @@ class Gait2D(Model):
             self.mujoco_view_ = MujocoView(self.parameters(), self.casadi_view())
         return self.mujoco_view_
 
+    def forward_step(self) -> Any:
+        """The compiled forward force step (:class:`~.forward.ForwardStep`: the CasADi view's
+        forces and activation dynamics as C), cached; see :mod:`.forward`."""
+        if getattr(self, "forward_step_", None) is None:
+            from .forward import forward_step
+
+            self.forward_step_ = forward_step(self.casadi_view())
+        return self.forward_step_
+
     def mjcf(self) -> str:
         """The MJCF XML text (builds nothing beyond the text)."""
         from .mjcf_view import build_mjcf

@@ -8,7 +8,7 @@
 * :mod:`.solver`: :class:`ReflexSolver`, the ``reflex`` solver plugin.
 """
 
-from .controller import ReflexController, fsm_next
+from .controller import ReflexController
 from .parameters import DesignSpace, ParameterBoundsError, ParameterSpec, UncoveredMuscleError
 from .simulate import SimulationResult, default_initial_state, simulate
 from .solver import ReflexSolver, load_design, save_design
@@ -22,7 +22,6 @@ __all__ = [
     "SimulationResult",
     "UncoveredMuscleError",
     "default_initial_state",
-    "fsm_next",
     "load_design",
     "save_design",
     "simulate",

@@ -56,12 +56,16 @@ muscle (or torque actuator) the table does not cover raises
 :class:`~.parameters.UncoveredMuscleError` at construction; an out-of-bounds
 parameter raises :class:`~.parameters.ParameterBoundsError`.
 
-Per step (:meth:`ReflexController.update`): fixed-size NumPy operations on
-preallocated arrays, no Python loop over muscles.
+The control law exists once, in the compiled simulation loop
+(:func:`~.kernel.controller_step`, plain Python under ``NUMBA_DISABLE_JIT=1``).
+:class:`ReflexController` is its data preparation: it checks the model's
+muscles and coordinates against the law table, owns the design space and
+turns a design vector into the kernel's tables (:meth:`ReflexController.kernel_arrays`).
 """
 
 from __future__ import annotations
 
+from collections import namedtuple
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -77,7 +81,7 @@ __all__ = [
     "LAW_TABLE",
     "ABBREVIATIONS",
     "NEURAL_DELAYS",
-    "fsm_next",
+    "ControllerArrays",
     "ReflexController",
 ]
 
@@ -242,35 +246,23 @@ def _check_table() -> None:
 _check_table()
 
 
-def fsm_next(
-    state: np.ndarray, contact: np.ndarray, d: np.ndarray, d_late_stance: float, d_late_swing: float
-) -> np.ndarray:
-    """Next FSM state per limb (vectorised): ``state`` ints, ``contact`` bools, ``d = x_ankle - x_com``."""
-    state = np.asarray(state)
-    contact = np.asarray(contact, dtype=bool)
-    d = np.asarray(d, dtype=float)
-    stance = state < EARLY_SWING
-    out = np.where(stance, np.where(contact, state, EARLY_SWING), np.where(contact, EARLY_STANCE, state))
-    out = np.where((out == EARLY_STANCE) & (state == EARLY_STANCE) & (d < d_late_stance), LATE_STANCE, out)
-    out = np.where((out == EARLY_SWING) & (state == EARLY_SWING) & (d > d_late_swing), LATE_SWING, out)
-    return out
-
-
-def _fsm_scalar(s: int, contact: bool, d: float, d_ls: float, d_lsw: float) -> int:
-    """Scalar twin of :func:`fsm_next` for one limb (the per-step fast path)."""
-    if s < EARLY_SWING:
-        if not contact:
-            return EARLY_SWING
-        return LATE_STANCE if (s == EARLY_STANCE and d < d_ls) else s
-    if contact:
-        return EARLY_STANCE
-    return LATE_SWING if (s == EARLY_SWING and d > d_lsw) else s
-
-
-def _initial_state(contact: np.ndarray, d: np.ndarray, d_ls: float, d_lsw: float) -> np.ndarray:
-    return np.where(
-        contact, np.where(d < d_ls, LATE_STANCE, EARLY_STANCE), np.where(d > d_lsw, LATE_SWING, EARLY_SWING)
-    )
+#: What :func:`~.kernel.controller_step` reads (tables of the current parameters) and updates (state).
+ControllerArrays = namedtuple(
+    "ControllerArrays",
+    [
+        # W (nm x 4 states x 4 groups x NSENS): affine law weights; cols (nm x NSENS): sensor column of
+        # each weight; delay (nm): neural delay in steps; inv_fmax (nm); Mq (5 x nq): q -> trunk angle,
+        # hip r/l, knee flexion r/l; leg (nm): 0 right, 1 left
+        "W", "cols", "delay", "inv_fmax", "Mq", "leg",
+        # torque actuators: coordinate, leg (-1: none), P and D gains, [stance, swing] targets
+        "t_coord", "t_leg", "t_kp", "t_kd", "t_target",
+        # e_min, contact threshold (N), d_late_stance, d_late_swing (m), target speed (m/s),
+        # forward-translation index in q
+        "scalars",
+        # state: ring buffer (nbuf x nsens), FSM state per leg, step counter [k]
+        "buf", "fsm", "counter",
+    ],
+)
 
 
 def _split(name: str) -> tuple[str, str]:
@@ -284,8 +276,10 @@ class ReflexController:
 
     Construct with :meth:`for_model` (gait2d) or directly from names.
     ``coordinate_names`` must include pelvis_tilt, lumbar_extension,
-    hip_flexion_{r,l}, knee_angle_{r,l}.  ``update`` returns views of
-    preallocated arrays (``e``, ``e_torque``): copy them to keep them.
+    hip_flexion_{r,l}, knee_angle_{r,l}.  The law itself runs in the
+    simulation kernel (:func:`~.kernel.controller_step`) on the tables of
+    :meth:`kernel_arrays`; :class:`~.kernel.ControllerStepper` steps it from
+    Python on given sensor values (tests, debugging).
     """
 
     def __init__(
@@ -361,7 +355,6 @@ class ReflexController:
         self._tgt_param = t[:, 0]
         self._tgt_flat = np.ravel_multi_index((t[:, 1], t[:, 2], t[:, 3]), fixed.shape)
         self._fixed = fixed
-        self._P = fixed.copy()
 
         # ---------------------------------------------------- delays, sensor buffer
         dt = self.timestep
@@ -387,9 +380,6 @@ class ReflexController:
         self._o_d = 2 * nm + 10
         self._o_v = 2 * nm + 12
         self.nsens = 2 * nm + 14
-        self._buf = np.zeros((self.nbuf, self.nsens))
-        self._buf[:, -1] = 1.0
-        self._buf_flat = self._buf.reshape(-1)
         # Source of each muscle's second force signal (TA <- SOL of the same leg; otherwise itself, gain 0).
         src2 = np.arange(nm)
         for i, (b, s) in enumerate(zip(bases, sides)):
@@ -421,21 +411,6 @@ class ReflexController:
             axis=1,
         )
         self._cols = cols
-        # flat gather indices into the ring buffer for each k mod nbuf: rows (k - delay) mod nbuf
-        kk = np.arange(self.nbuf)[:, None]
-        rows = np.mod(kk - self.delay_steps[None, :], self.nbuf)  # (nbuf, nm)
-        self._gidx = rows[:, :, None] * self.nsens + cols[None, :, :]  # (nbuf, nm, NSENS)
-        self._mrange = np.arange(nm)
-        self._g = np.zeros((nm, cols.shape[1]))
-        # Block-diagonal affine map (4 nm x NSENS nm): u[grp * nm + i] = W[i, state_i, grp, :] . g[i, :]
-        ns = NSENS
-        ii, gg, jj = np.meshgrid(np.arange(nm), np.arange(4), np.arange(ns), indexing="ij")
-        self._wb_rows, self._wb_cols = gg * nm + ii, ii * ns + jj
-        self._Wbig = np.zeros((4 * nm, ns * nm))
-        self._u = np.zeros(4 * nm)
-        self._u_rect = self._u[: 3 * nm]  # the rectified groups (stretch, torso PD, hip PD)
-        self._Ssum = np.tile(np.eye(nm), (1, 4))  # e = sum over the 4 groups
-
         # ---------------------------------------------------- torque actuators
         na = self.na = len(self.torque_actuators)
         self.torque_names = list(self.torque_actuators)
@@ -458,18 +433,7 @@ class ReflexController:
         self._t_kp = np.zeros(na)
         self._t_kd = np.zeros(na)
         self._t_target = np.zeros((na, 2))  # [stance, swing]
-        nq = len(self.coordinate_names)
-        self._Kq = np.zeros((na, nq))
-        self._Kqd = np.zeros((na, nq))
-        self._t_bias = np.zeros(na)
 
-        # ---------------------------------------------------- outputs, state
-        self.e = np.zeros(nm)
-        self.e_torque = np.zeros(na)
-        self.state = np.zeros(2, dtype=np.intp)
-        self._sr = self._sl = 0
-        self._state_key: tuple[int, int] | None = None
-        self._k = 0
         self.set_params(self.space.default if params is None else params)
 
     # ------------------------------------------------------------ construction
@@ -495,7 +459,6 @@ class ReflexController:
         self.x = x.copy()
         P = self._fixed.copy()
         P.reshape(-1)[self._tgt_flat] = x[self._tgt_param]
-        self._P = P
         c = {n: P[:, :, i] for n, i in _C.items()}  # (nm, 4 states)
         W = np.zeros((self.nm, 4, 4, NSENS))  # muscle, FSM state, group, sensor (see update)
         W[:, :, 0, 0] = -c["g_stretch"] * c["l_off"]  # stretch: [G l - G l_off]+  (G >= 0)
@@ -517,7 +480,6 @@ class ReflexController:
         W[:, :, 3, 8] = c["kp_knee"]
         W[:, :, 3, 9] = c["kd_knee"]
         self._W = W
-        self._state_key = None  # forces the per-state tables to be rebuilt
         self.d_late_stance = x[g["fsm.d_late_stance"]]
         self.d_late_swing = x[g["fsm.d_late_swing"]]
         for k, grp in enumerate(self._t_group):
@@ -527,87 +489,31 @@ class ReflexController:
                 self._t_target[k] = x[g["lumbar.target"]]
             else:
                 self._t_target[k] = (x[g["arm.target_stance"]], x[g["arm.target_swing"]])
-        self._Kq[:] = 0.0
-        self._Kqd[:] = 0.0
-        self._Kq[np.arange(self.na), self._t_coord] = -self._t_kp
-        self._Kqd[np.arange(self.na), self._t_coord] = -self._t_kd
 
-    # ------------------------------------------------------------ run
-    def reset(self) -> None:
-        """Forget history and FSM state; the next ``update`` initialises them."""
-        self._k = 0
-        self._state_key = None
+    # ------------------------------------------------------------ kernel tables
+    def kernel_arrays(self) -> ControllerArrays:
+        """The tables of the current parameters and a fresh controller state, for :func:`~.kernel.controller_step`.
 
-    def update(
-        self,
-        F: np.ndarray,
-        lMtilde: np.ndarray,
-        q: np.ndarray,
-        qdot: np.ndarray,
-        grf_y: np.ndarray,
-        d_ankle_com: np.ndarray,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """One control step: sensors at time ``t_k`` -> (excitations e, torque excitations).
-
-        ``F`` muscle forces (N), ``lMtilde`` normalised fibre lengths, ``q``/``qdot`` in
-        ``coordinate_names`` order, ``grf_y`` vertical GRF per leg [r, l] (N),
-        ``d_ankle_com`` = x_ankle - x_com per leg [r, l] (m).
+        A new history buffer and FSM state each call: one call per simulation.
         """
-        nm = self.nm
-        k = self._k
-        r = k % self.nbuf
-        row = self._buf[r]
-        np.multiply(F, self._inv_fmax, out=row[:nm])
-        row[nm : 2 * nm] = lMtilde
-        o_q, o_qd = self._o_q, self._o_qd
-        np.dot(self._Mq, q, out=row[o_q : o_q + 5])
-        np.dot(self._Mq, qdot, out=row[o_qd : o_qd + 5])
-        row[self._o_d] = d_ankle_com[0]
-        row[self._o_d + 1] = d_ankle_com[1]
-        row[self._o_v] = qdot[self._i_tx] - self.target_speed
-        th = self.contact_threshold
-        cr, cl = grf_y[0] > th, grf_y[1] > th
-        dr, dl = d_ankle_com[0], d_ankle_com[1]
-        if k == 0:
-            self._buf[:] = row  # constant history before t_0
-            st = _initial_state(np.array([cr, cl]), np.array([dr, dl]), self.d_late_stance, self.d_late_swing)
-            sr, sl = int(st[0]), int(st[1])
-        else:
-            sr = _fsm_scalar(self._sr, cr, dr, self.d_late_stance, self.d_late_swing)
-            sl = _fsm_scalar(self._sl, cl, dl, self.d_late_stance, self.d_late_swing)
-        if sr != self._sr or sl != self._sl or self._state_key is None:
-            self._on_transition(sr, sl)
-        # delayed sensors (one gather), affine pre-activations per group, rectify, sum, clip
-        g = self._g
-        np.take(self._buf_flat, self._gidx[r], out=g)
-        u = self._u
-        np.dot(self._Wbig, g.reshape(-1), out=u)
-        np.maximum(self._u_rect, 0.0, out=self._u_rect)
-        e = self.e
-        np.dot(self._Ssum, u, out=e)
-        np.maximum(e, self.e_min, out=e)
-        np.minimum(e, 1.0, out=e)
-        # torque actuators: e = clip(kp (target - q) - kd qdot, -1, 1), target by ipsilateral leg state
-        if self.na:
-            et = self.e_torque
-            np.dot(self._Kq, q, out=et)
-            et += self._Kqd @ qdot
-            et += self._t_bias
-            np.maximum(et, -1.0, out=et)
-            np.minimum(et, 1.0, out=et)
-        self._k = k + 1
-        return e, self.e_torque
-
-    def _on_transition(self, sr: int, sl: int) -> None:
-        """Rebuild the per-state tables (only when a limb changes state)."""
-        self._sr, self._sl = sr, sl
-        self.state = np.array([sr, sl], dtype=np.intp)
-        self._state_key = (sr, sl)
-        self._Wbig[self._wb_rows, self._wb_cols] = self._W[self._mrange, self.state[self.leg]]
-        if self.na:
-            col = np.where(self._t_leg >= 0, self.state[np.maximum(self._t_leg, 0)] >= EARLY_SWING, 0)
-            self._t_bias = self._t_kp * self._t_target[np.arange(self.na), col]
-
-    @property
-    def state_names(self) -> list[str]:
-        return [STATES[s] for s in self.state]
+        na = self.na
+        buf = np.zeros((self.nbuf, self.nsens))
+        buf[:, -1] = 1.0  # the constant-1 sensor column (affine terms)
+        return ControllerArrays(
+            np.ascontiguousarray(self._W),
+            np.ascontiguousarray(self._cols, dtype=np.int64),
+            np.ascontiguousarray(self.delay_steps, dtype=np.int64),
+            np.ascontiguousarray(self._inv_fmax),
+            np.ascontiguousarray(self._Mq),
+            np.ascontiguousarray(self.leg, dtype=np.int64),
+            np.ascontiguousarray(self._t_coord, dtype=np.int64).reshape(na),
+            np.ascontiguousarray(self._t_leg, dtype=np.int64).reshape(na),
+            np.ascontiguousarray(self._t_kp).reshape(na),
+            np.ascontiguousarray(self._t_kd).reshape(na),
+            np.ascontiguousarray(self._t_target).reshape(na, 2),
+            np.array([self.e_min, self.contact_threshold, self.d_late_stance, self.d_late_swing,
+                      self.target_speed, float(self._i_tx)]),
+            buf,
+            np.zeros(2, dtype=np.int64),
+            np.zeros(1, dtype=np.int64),
+        )

@@ -142,7 +142,7 @@ class Evaluator:
 
         Only the signals the objectives read are computed unless ``all_signals``.
         """
-        from .record import FAST_SIGNALS, FastSignals, signals_function, trajectory_from_simulation
+        from .record import FastSignals, trajectory_from_simulation
 
         fn = None
         if not all_signals:
@@ -151,8 +151,7 @@ class Evaluator:
                 if self.settings.track_weight > 0:
                     need.add("q")  # the tracking term reads the joint angles of the last cycle
                 need = tuple(sorted(need))
-                self._signals_fn = (FastSignals(self.problem.model, need) if set(need) <= FAST_SIGNALS
-                                    else signals_function(self.problem.model, need))
+                self._signals_fn = FastSignals(self.problem.model, need)
             fn = self._signals_fn
         traj, figures = trajectory_from_simulation(
             self.problem.model, res, record_every=self.settings.record_every,

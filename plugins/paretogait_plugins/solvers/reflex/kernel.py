@@ -1,22 +1,27 @@
-"""The compiled (Numba) forward-simulation loop: MuJoCo + muscles + reflex controller.
+"""The compiled (Numba) forward-simulation loop: MuJoCo + the model's forces + the reflex controller.
 
 One call of :func:`run_kernel` runs the whole simulation without returning to
 Python: per time step it calls MuJoCo's ``mj_step1`` (kinematics, collision
-and position/velocity sensors at ``t_k``), computes the muscle and passive
-forces (:mod:`paretogait_plugins.models.gait2d.compiled`), runs the
-controller (:func:`controller_step`, the same laws and tables as the NumPy
-:class:`~.controller.ReflexController`, which stays the readable reference
-and is cross-checked against this one in the tests), writes
-``qfrc_applied`` and the torque-actuator controls, calls ``mj_step2``
-(actuation, constraint solve, integration), advances the muscle activations
-(explicit Euler) and checks for a fall or a non-finite state.
+and position/velocity sensors at ``t_k``), the model's compiled force step
+(``forces(q, qdot, a) -> (tau_applied, F, lMtilde)``: the CasADi view's own
+functions generated as C, see :mod:`paretogait.codegen`), the reflex
+controller (:func:`controller_step`, the only implementation of the control
+law), writes ``qfrc_applied`` and the torque-actuator controls, calls
+``mj_step2`` (actuation, constraint solve, integration), advances the muscle
+activations with the model's compiled ``activation(e, a) -> adot`` (explicit
+Euler) and checks for a fall or a non-finite state.
 
 MuJoCo is called through its C API (``libmujoco`` shipped in the ``mujoco``
 wheel, the library the Python bindings themselves load) with the addresses of
 the bindings' ``MjModel``/``MjData``; the arrays the kernel reads
 (``qpos``, ``qvel``, ``sensordata``...) are the bindings' zero-copy views of
 the same memory.  Split stepping (``mj_step1``/``mj_step2``) is valid for
-the Euler integrator the model uses.
+the Euler integrator the model uses.  Every C function (MuJoCo's and the
+model's) is called by address (:func:`paretogait.codegen.call_ptr2`), so the
+kernel is compiled once for every model and cached by Numba.
+
+Debugging: with ``NUMBA_DISABLE_JIT=1`` the same code runs as plain Python
+(the C calls go through ctypes), slowly but step by step.
 
 Sensed contact: each foot's net contact force (the model's MuJoCo contact
 sensors) is that of the previous step's constraint solve (one step, 1-2 ms,
@@ -29,75 +34,36 @@ from __future__ import annotations
 
 import math
 import os
-from collections import namedtuple
 
 import numpy as np
-from numba import njit, types
+from numba import njit
 
-from paretogait_plugins.models.gait2d.compiled import activation_step_kernel, forward_forces_kernel
+from paretogait.codegen import call_flat, call_ptr2, symbol_address
 
-__all__ = ["ControllerArrays", "controller_arrays", "controller_step", "run_kernel", "STATUS_CODES"]
+__all__ = ["ControllerStepper", "MJ_STEP", "STATUS_CODES", "controller_step", "fsm_transition", "run_kernel"]
 
 
-def _load_mujoco() -> None:
-    import llvmlite.binding as llb
+def _mujoco_library() -> str:
     import mujoco
 
     folder = os.path.dirname(mujoco.__file__)
     libs = sorted(f for f in os.listdir(folder) if f.startswith("libmujoco.") and (".so" in f or f.endswith(".dylib")))
     if not libs:
         raise ImportError(f"no libmujoco shared library in {folder}")
-    llb.load_library_permanently(os.path.join(folder, libs[-1]))
+    return os.path.join(folder, libs[-1])
 
 
-_load_mujoco()
-_mj_step1 = types.ExternalFunction("mj_step1", types.void(types.voidptr, types.voidptr))
-_mj_step2 = types.ExternalFunction("mj_step2", types.void(types.voidptr, types.voidptr))
+#: Addresses of MuJoCo's ``mj_step1`` and ``mj_step2`` (the library the bindings load).
+MJ_STEP = np.array([symbol_address(_mujoco_library(), f) for f in ("mj_step1", "mj_step2")], dtype=np.int64)
 
 #: Kernel return codes -> SimulationResult.status.
 STATUS_CODES = ("completed", "fall_pelvis_height", "fall_trunk_angle", "numerical_nan")
 
-ControllerArrays = namedtuple(
-    "ControllerArrays",
-    [
-        "W", "cols", "delay", "inv_fmax", "Mq", "leg",
-        "t_coord", "t_leg", "t_kp", "t_kd", "t_target",
-        # e_min, contact threshold (N), d_late_stance, d_late_swing (m), target speed (m/s),
-        # pelvis_tx index in q
-        "scalars",
-        # state: ring buffer (nbuf x nsens), FSM state per leg, step counter [k]
-        "buf", "fsm", "counter",
-    ],
-)
-
-
-def controller_arrays(ctrl) -> ControllerArrays:  # noqa: ANN001 - ReflexController
-    """The tables of a :class:`~.controller.ReflexController` (its current parameters) for the kernel."""
-    na = ctrl.na
-    buf = np.zeros((ctrl.nbuf, ctrl.nsens))
-    buf[:, -1] = 1.0
-    return ControllerArrays(
-        np.ascontiguousarray(ctrl._W),
-        np.ascontiguousarray(ctrl._cols, dtype=np.int64),
-        np.ascontiguousarray(ctrl.delay_steps, dtype=np.int64),
-        np.ascontiguousarray(ctrl._inv_fmax),
-        np.ascontiguousarray(ctrl._Mq),
-        np.ascontiguousarray(ctrl.leg, dtype=np.int64),
-        np.ascontiguousarray(ctrl._t_coord, dtype=np.int64).reshape(na),
-        np.ascontiguousarray(ctrl._t_leg, dtype=np.int64).reshape(na),
-        np.ascontiguousarray(ctrl._t_kp).reshape(na),
-        np.ascontiguousarray(ctrl._t_kd).reshape(na),
-        np.ascontiguousarray(ctrl._t_target).reshape(na, 2),
-        np.array([ctrl.e_min, ctrl.contact_threshold, ctrl.d_late_stance, ctrl.d_late_swing,
-                  ctrl.target_speed, float(ctrl._i_tx)]),
-        buf,
-        np.zeros(2, dtype=np.int64),
-        np.zeros(1, dtype=np.int64),
-    )
-
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _fsm(s: int, contact: bool, d: float, d_ls: float, d_lsw: float) -> int:
+def fsm_transition(s: int, contact: bool, d: float, d_ls: float, d_lsw: float) -> int:
+    """Next FSM state of one limb (0-3, see :mod:`.controller`): ``contact`` from the vertical GRF,
+    ``d = x_ankle - x_com`` (m); ``d_ls``/``d_lsw``: the early->late stance / swing thresholds."""
     if s < 2:
         if not contact:
             return 2
@@ -119,7 +85,21 @@ def controller_step(
     e: np.ndarray,
     et: np.ndarray,
 ) -> None:
-    """One control step into ``e``/``et`` (the twin of ``ReflexController.update``)."""
+    """One control step: sensors at ``t_k`` -> excitations ``e`` (muscles), ``et`` (torque actuators), in place.
+
+    ``F`` muscle forces (N), ``lMt`` normalised fibre lengths, ``q``/``qd`` in
+    the controller's coordinate order, ``grf_y`` vertical GRF per leg [r, l]
+    (N), ``dx`` = x_ankle - x_com per leg [r, l] (m); ``C`` the
+    :class:`~.controller.ControllerArrays` of :meth:`~.controller.ReflexController.kernel_arrays`
+    (its ``buf``, ``fsm`` and ``counter`` are the controller state, updated here).
+
+    Sensors enter a ring buffer row (``~F``, ``~l``, trunk/hip/knee angles and
+    rates, ``d`` per leg, ``v - v_target``, 1); each muscle reads the row of
+    its neural delay; its four affine groups ``u_g = W[i, state, g] . sensors``
+    (stretch, torso PD, hip PD rectified, the linear terms not) are summed and
+    clipped to ``[e_min, 1]``.  At the first step the FSM starts from the
+    contact and ``d`` alone and the history is the current row.
+    """
     nm = F.shape[0]
     buf, inv_fmax = C.buf, C.inv_fmax
     nbuf = buf.shape[0]
@@ -152,7 +132,7 @@ def controller_step(
             else:
                 fsm[leg] = 3 if dx[leg] > d_lsw else 2
         else:
-            fsm[leg] = _fsm(fsm[leg], contact, dx[leg], d_ls, d_lsw)
+            fsm[leg] = fsm_transition(fsm[leg], contact, dx[leg], d_ls, d_lsw)
     if k == 0:
         for rr in range(nbuf):  # constant history before t_0
             if rr != r:
@@ -204,7 +184,8 @@ def run_kernel(
     subtree_com: np.ndarray,
     idx: np.ndarray,
     a: np.ndarray,
-    M: tuple,
+    fns: np.ndarray,
+    lay: np.ndarray,
     C: tuple,
     limits: np.ndarray,
     Q: np.ndarray,
@@ -219,24 +200,32 @@ def run_kernel(
 ) -> tuple[int, int]:
     """Simulate ``n`` steps; returns ``(status code, steps completed)`` (see :data:`STATUS_CODES`).
 
-    ``idx`` (int64, 3 x nq + 8): qpos address, qvel address of each of our
-    coordinates, then [pelvis_tx, pelvis_ty, pelvis_tilt, lumbar] indices in
-    our order (4), foot body ids (2), root body id, sensor address of the
-    right foot (the left follows it by 3); the rest unused.  ``limits``:
-    [min pelvis height, max |trunk angle|].  Output rows hold the state at
-    ``t_k`` and the excitations applied over ``[t_k, t_k+1)``.
+    ``mp``/``dp``: addresses of MuJoCo's ``mjModel``/``mjData``.  ``idx``
+    (int64, 2 nq + 8): qpos address, qvel address of each of the model's
+    coordinates, then [forward translation, vertical translation,
+    orientation, trunk joint] indices in the model's order (4), foot body ids
+    (2), root body id, sensor address of the right foot's contact force (the
+    left follows it by 3).  ``fns`` (int64): addresses of ``mj_step1``,
+    ``mj_step2``, the model's compiled ``forces`` and ``activation``
+    functions (flat convention, :mod:`paretogait.codegen`); ``lay`` (int64):
+    sizes and offsets of their flat arrays: forces [n_in, n_out, q, qdot, a,
+    tau_applied, F, lMtilde], activation [n_in, n_out, e, a, adot].
+    ``limits``: [min pelvis height, max |trunk angle|].  Output rows hold
+    the state at ``t_k`` and the excitations applied over ``[t_k, t_k+1)``.
     """
     nq = Q.shape[1]
     nm = a.shape[0]
     na = ET.shape[1]
-    q = np.zeros(nq)
-    qd = np.zeros(nq)
-    tau = np.zeros(nq)
-    F = np.zeros(nm)
-    lMt = np.zeros(nm)
-    lMT = np.zeros(nm)
-    R = np.zeros((nm, nq))
-    e = np.zeros(nm)
+    f_step1, f_step2, f_forces, f_act = fns[0], fns[1], fns[2], fns[3]
+    xf, yf = np.zeros(lay[0]), np.zeros(lay[1])
+    o_q, o_qd, o_a, o_tau, o_F, o_l = lay[2], lay[3], lay[4], lay[5], lay[6], lay[7]
+    xa, ya = np.zeros(lay[8]), np.zeros(lay[9])
+    o_ae, o_aa, o_adot = lay[10], lay[11], lay[12]
+    q = xf[o_q : o_q + nq]  # views: the force step reads q, qdot, a where the controller reads q, qdot
+    qd = xf[o_qd : o_qd + nq]
+    F = yf[o_F : o_F + nm]
+    lMt = yf[o_l : o_l + nm]
+    e = xa[o_ae : o_ae + nm]
     et = np.zeros(na)
     grf_y = np.zeros(2)
     dx = np.zeros(2)
@@ -244,11 +233,13 @@ def run_kernel(
     foot_r, foot_l, root, s_adr = idx[2 * nq + 4], idx[2 * nq + 5], idx[2 * nq + 6], idx[2 * nq + 7]
     h_min, trunk_max = limits[0], limits[1]
     for k in range(n):
-        _mj_step1(mp, dp)
+        call_ptr2(f_step1, mp, dp)
         for j in range(nq):
             q[j] = qpos[idx[j]]
             qd[j] = qvel[idx[nq + j]]
-        forward_forces_kernel(q, qd, a, M, tau, F, lMt, lMT, R)
+        for i in range(nm):
+            xf[o_a + i] = a[i]
+        call_flat(f_forces, xf, yf)
         # sensor: -(net force on the foot), world frame (x, y, z); our y is MuJoCo's z
         GRF[k, 0, 0] = -sensordata[s_adr]
         GRF[k, 0, 1] = -sensordata[s_adr + 2]
@@ -262,7 +253,7 @@ def run_kernel(
         for j in range(nq):
             Q[k, j] = q[j]
             QD[k, j] = qd[j]
-            qfrc[idx[nq + j]] = tau[j]
+            qfrc[idx[nq + j]] = yf[o_tau + j]
         for i in range(nm):
             A[k, i] = a[i]
             E[k, i] = e[i]
@@ -273,8 +264,12 @@ def run_kernel(
             ctrl[t] = et[t]
         ST[k, 0] = C.fsm[0]
         ST[k, 1] = C.fsm[1]
-        _mj_step2(mp, dp)
-        activation_step_kernel(e, a, dt, M.scalars)
+        call_ptr2(f_step2, mp, dp)
+        for i in range(nm):
+            xa[o_aa + i] = a[i]
+        call_flat(f_act, xa, ya)
+        for i in range(nm):
+            a[i] += dt * ya[o_adot + i]
         total = 0.0
         for j in range(qpos.shape[0]):
             total += qpos[j]
@@ -289,3 +284,34 @@ def run_kernel(
         if abs(qpos[idx[i_tilt]] + qpos[idx[i_lum]]) > trunk_max:
             return 2, k + 1
     return 0, n
+
+
+class ControllerStepper:
+    """Steps :func:`controller_step` from Python on given sensor values (tests, debugging).
+
+    ``controller``: a :class:`~.controller.ReflexController` (its current
+    parameters); :meth:`update` takes the sensors of one step and returns
+    ``(e, e_torque)`` (views of preallocated arrays: copy them to keep them).
+    """
+
+    def __init__(self, controller: object) -> None:
+        self.arrays = controller.kernel_arrays()  # type: ignore[attr-defined]
+        self.e = np.zeros(len(self.arrays.inv_fmax))
+        self.e_torque = np.zeros(len(self.arrays.t_kp))
+
+    def update(self, F: np.ndarray, lMtilde: np.ndarray, q: np.ndarray, qdot: np.ndarray, grf_y: np.ndarray,
+               d_ankle_com: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        f = [np.ascontiguousarray(v, dtype=float) for v in (F, lMtilde, q, qdot, grf_y, d_ankle_com)]
+        controller_step(*f, self.arrays, self.e, self.e_torque)
+        return self.e, self.e_torque
+
+    @property
+    def state(self) -> np.ndarray:
+        """FSM state per leg [r, l] (0-3)."""
+        return self.arrays.fsm.copy()
+
+    @property
+    def state_names(self) -> list[str]:
+        from .controller import STATES
+
+        return [STATES[s] for s in self.arrays.fsm]

@@ -23,7 +23,7 @@ from paretogait.records import Trajectory
 
 from .simulate import SimulationResult
 
-__all__ = ["FAST_SIGNALS", "FastSignals", "contact_mask", "heel_strikes", "signals_function", "trajectory_from_simulation", "gait_figures"]
+__all__ = ["FastSignals", "contact_mask", "heel_strikes", "signals_function", "trajectory_from_simulation", "gait_figures"]
 
 
 def contact_mask(t: np.ndarray, fy: np.ndarray, threshold: float, min_gap: float = 0.05) -> np.ndarray:
@@ -80,80 +80,74 @@ def signals_function(model: Any, names: tuple[str, ...] | None = None) -> tuple[
     keep = [n for n in all_names if n in names]
     syms = [ca.SX.sym(full.name_in(i), full.size1_in(i)) for i in range(full.n_in())]
     outs = full.call(syms)
-    return ca.Function("signals_subset", syms, [outs[all_names.index(n)] for n in keep]), keep
-
-
-#: Signals :class:`FastSignals` computes without the CasADi view's ``signals`` function.
-FAST_SIGNALS = frozenset({"q", "qdot", "a", "e", "a_torque", "e_torque", "a_arms", "e_arms", "F_muscle",
-                          "grf_r", "grf_l", "lMtilde", "vM", "edot"})
+    return ca.Function("signals_subset", syms, [outs[all_names.index(n)] for n in keep], full.name_in(), keep,
+                       {"allow_duplicate_io_names": True}), keep
 
 
 class FastSignals:
-    """The signals of :data:`FAST_SIGNALS` from the compiled muscle states (the CMA-ES loop's path).
+    """Signals ``names`` of a simulation through the model's ``signals`` function compiled to C (the CMA-ES loop's path).
 
-    Fibre lengths, velocities and forces come from
-    :meth:`~paretogait_plugins.models.gait2d.compiled.CompiledForces.muscle_states`;
-    ``edot`` from the same Bhargava et al. (2004) expressions as the CasADi
-    view (``metabolics.bhargava2004``) on those states.  Equal to the CasADi
-    path to round-off (tested); several times cheaper than the full
-    ``signals`` Function, whose muscle geometry is interpreted per node.
+    What the simulation records itself (``q``, ``qdot``, ``a``, ``e``,
+    ``a_torque``, ``e_torque``, the applied muscle forces ``F_muscle`` and
+    MuJoCo's ``grf_r``/``grf_l``) is copied; every other signal comes from the
+    CasADi view's ``signals`` function restricted to those names
+    (:func:`signals_function`), generated as C and compiled once
+    (:func:`paretogait.codegen.compile_function`, cached on disk), evaluated
+    at each kept state.  The same definition as :func:`_signals`'s CasADi
+    path, so equal to it to round-off (tested), and several times cheaper
+    than evaluating the CasADi Function per node.
     """
 
     def __init__(self, model: Any, names: tuple[str, ...]) -> None:
-        import casadi as ca
-
-        from paretogait_plugins.models.gait2d.compiled import CompiledForces
-        from paretogait_plugins.models.gait2d.metabolics import bhargava2004
+        from paretogait.codegen import compile_function
 
         self.names = tuple(names)
-        P = model.parameters()
-        self.compiled = CompiledForces(P)
-        nm = len(P.muscles)
-        sym = {k: ca.SX.sym(k, nm) for k in ("e", "a", "lMtilde", "vM", "F_ce", "F_pass", "f_L")}
-        edot = bhargava2004(
-            sym["e"], sym["a"], sym["lMtilde"], sym["vM"], sym["F_ce"], sym["F_pass"], sym["f_L"],
-            ca.DM([m.max_isometric_force for m in P.muscles]), ca.DM([m.mass for m in P.muscles]),
-            ca.DM([m.slow_twitch for m in P.muscles]), P.muscle_model["metabolic_smoothing"],
-        )[0]
-        self._edot = ca.Function("edot_from_states", list(sym.values()), [edot])
-        self._arms = list(model.casadi_view().info["arm_actuator_index"])
-        self._maps: dict[int, Any] = {}
+        computed = tuple(n for n in self.names if n not in _RECORDED)
+        self.computed = computed
+        self._fn = None
+        if computed:
+            f, keep = signals_function(model, computed)
+            self._fn = compile_function(f, name="signals_subset")
+            self._keep = keep
 
     def __call__(self, res: SimulationResult, keep: np.ndarray) -> dict[str, np.ndarray]:
         out: dict[str, np.ndarray] = {}
-        base = {"q": res.q, "qdot": res.qdot, "a": res.a, "e": res.e, "a_torque": res.a_torque,
-                "e_torque": res.e_torque, "F_muscle": res.F, "grf_r": res.grf_r, "grf_l": res.grf_l}
-        for k, v in base.items():
-            if k in self.names:
-                out[k] = v[keep].T.copy()
-        if "a_arms" in self.names:
-            out["a_arms"] = res.a_torque[keep][:, self._arms].T.copy()
-        if "e_arms" in self.names:
-            out["e_arms"] = res.e_torque[keep][:, self._arms].T.copy()
-        if {"lMtilde", "vM", "edot"} & set(self.names):
-            st = self.compiled.muscle_states(res.q[keep], res.qdot[keep], res.a[keep])
-            for k in ("lMtilde", "vM"):
-                if k in self.names:
-                    out[k] = st[k]
-            if "edot" in self.names:
-                n = keep.size
-                if n not in self._maps:
-                    self._maps = {n: self._edot.map(n)}
-                out["edot"] = np.asarray(self._maps[n](res.e[keep].T, res.a[keep].T, st["lMtilde"], st["vM"],
-                                                           st["F_ce"], st["F_pass"], st["f_L"]), dtype=float)
+        for k in self.names:
+            if k in _RECORDED:
+                out[k] = getattr(res, _RECORDED[k])[keep].T.copy()
+        if self._fn is not None:
+            cf = self._fn
+            inputs = _signal_inputs(res, keep)
+            X = np.zeros((keep.size, cf.n_in))
+            for name, (off, shape) in cf.inputs.items():
+                X[:, off : off + shape[0]] = inputs[name]
+            Y = cf.call_rows(X)
+            for name, (off, shape) in cf.outputs.items():
+                out[name] = np.ascontiguousarray(Y[:, off : off + shape[0] * shape[1]].T)
         return out
+
+
+#: Signal name -> the SimulationResult field the simulation records it in.
+_RECORDED = {"q": "q", "qdot": "qdot", "a": "a", "e": "e", "a_torque": "a_torque", "e_torque": "e_torque",
+             "F_muscle": "F", "grf_r": "grf_r", "grf_l": "grf_l"}
+
+
+def _signal_inputs(res: SimulationResult, keep: np.ndarray) -> dict[str, np.ndarray]:
+    """Inputs of the ``signals`` function at the kept rows (n x size each); ``qddot`` by central differences."""
+    dt = res.time[1] - res.time[0] if len(res.time) > 1 else 1.0
+    qddot = np.gradient(res.qdot, dt, axis=0) if len(res.time) > 1 else np.zeros_like(res.qdot)
+    return {"q": res.q[keep], "qdot": res.qdot[keep], "qddot": qddot[keep], "a": res.a[keep], "e": res.e[keep],
+            "a_torque": res.a_torque[keep], "e_torque": res.e_torque[keep]}
 
 
 def _signals(model: Any, res: SimulationResult, keep: np.ndarray, fn: Any = None) -> dict[str, np.ndarray]:
     if isinstance(fn, FastSignals):
         return fn(res, keep)
     f_all, names = fn if fn is not None else signals_function(model)
-    dt = res.time[1] - res.time[0] if len(res.time) > 1 else 1.0
-    qddot = np.gradient(res.qdot, dt, axis=0) if len(res.time) > 1 else np.zeros_like(res.qdot)
+    inputs = _signal_inputs(res, keep)
     n = keep.size
-    outs = f_all.map(n)(res.q[keep].T, res.qdot[keep].T, qddot[keep].T, res.a[keep].T, res.e[keep].T,
-                        res.a_torque[keep].T, res.e_torque[keep].T)
-    outs = outs if isinstance(outs, (list, tuple)) else [outs]
+    outs = f_all.map(n)(**{k: v.T for k, v in inputs.items()})
+    outs = [outs[k] for k in f_all.name_out()]
     sig = {name: np.asarray(v, dtype=float).reshape(-1, n) for name, v in zip(names, outs)}
     recorded = {"grf_r": res.grf_r, "grf_l": res.grf_l, "F_muscle": res.F}
     for name in _FROM_SIMULATION:

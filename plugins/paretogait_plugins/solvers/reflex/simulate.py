@@ -15,13 +15,18 @@ Invalid *inputs* (a controller parameter out of bounds, a muscle the law
 table does not cover) raise before the simulation starts, with an error
 naming the parameter / muscle.
 
+The loop is the compiled kernel (:mod:`.kernel`): MuJoCo, the model's own
+forces and activation dynamics (its CasADi view compiled to C,
+``model.forward_step()``) and the controller (:func:`.kernel.controller_step`,
+the only implementation of the control law) in one call.  For debugging, the
+same loop runs as plain Python with ``NUMBA_DISABLE_JIT=1``.
+
 Timing conventions.  At step k the controller reads the state at ``t_k``
-(q, qdot, fibre lengths), the muscle forces of the previous step (the
-:class:`~paretogait_plugins.models.gait2d.mjcf_view.Simulator` computes F at
-the start of each step) and the contacts, ankle and centre-of-mass positions
-of MuJoCo's last forward pass (the start of the previous step): a lag of one
-step (1-2 ms), small against the 5-20 ms neural delays.  The arrays hold the
-state at ``t_k`` and the excitations applied over ``[t_k, t_k+1)``.
+(q, qdot, fibre lengths, the muscle forces computed from them and the
+activations at ``t_k``) and the contact forces of MuJoCo's last constraint
+solve (the previous step): a lag of one step (1-2 ms), small against the
+5-20 ms neural delays.  The arrays hold the state at ``t_k`` and the
+excitations applied over ``[t_k, t_k+1)``.
 """
 
 from __future__ import annotations
@@ -35,11 +40,6 @@ import numpy as np
 from .controller import ReflexController
 
 __all__ = ["SimulationResult", "ReflexSimulation", "simulate", "default_initial_state"]
-
-#: ``"compiled"``: the Numba loop of :mod:`.kernel` (default, ~20x faster);
-#: ``"python"``: the readable NumPy loop over :class:`~.controller.ReflexController`
-#: (the reference the compiled one is tested against).
-ENGINES = ("compiled", "python")
 
 STATUSES = (
     "completed",
@@ -158,6 +158,21 @@ class _Buffers:
         )
 
 
+def _step_layout(step: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Addresses (``mj_step1``, ``mj_step2``, forces, activation) and flat layout of the model's force step."""
+    from .kernel import MJ_STEP
+
+    f, g = step.forces, step.activation
+    try:
+        lay = [f.n_in, f.n_out, f.inputs["q"][0], f.inputs["qdot"][0], f.inputs["a"][0],
+               f.outputs["tau_applied"][0], f.outputs["F"][0], f.outputs["lMtilde"][0],
+               g.n_in, g.n_out, g.inputs["e"][0], g.inputs["a"][0], g.outputs["adot"][0]]
+    except KeyError as exc:
+        raise ValueError(f"the model's forward step lacks the input or output {exc}") from None
+    fns = np.array([MJ_STEP[0], MJ_STEP[1], f.address, g.address], dtype=np.int64)
+    return fns, np.array(lay, dtype=np.int64)
+
+
 class ReflexSimulation:
     """A reusable MuJoCo simulator + sensor functions for one model and time step.
 
@@ -165,15 +180,11 @@ class ReflexSimulation:
     (the model's cached view is never modified).
     """
 
-    def __init__(self, model: Any, *, timestep: float | None = None, engine: str = "compiled") -> None:
-        import casadi as ca
+    def __init__(self, model: Any, *, timestep: float | None = None) -> None:
         import mujoco
 
         from paretogait_plugins.models.gait2d.mjcf_view import MujocoView
 
-        if engine not in ENGINES:
-            raise ValueError(f"unknown simulation engine {engine!r}; expected one of {list(ENGINES)}")
-        self.engine = engine
         self.model = model
         base = model.mujoco_view()
         if timestep is None or math.isclose(timestep, base.model.opt.timestep, rel_tol=0, abs_tol=1e-12):
@@ -199,22 +210,9 @@ class ReflexSimulation:
         self._geom_side = np.full(m.ngeom, -1, dtype=np.intp)
         for gid, side in self.view.sphere_side.items():
             self._geom_side[gid] = 0 if side == "r" else 1
-        if engine == "python":
-            # Normalised fibre lengths lMtilde(q) (rigid tendon: q only), zero-copy CasADi buffer.
-            qs = ca.SX.sym("q", nq)
-            mf = model.casadi_view().functions["muscle_forces"]
-            lM = mf(qs, ca.DM.zeros(nq), ca.DM.zeros(nm))[1]
-            self._lm_fun = ca.Function("lMtilde", [qs], [lM])
-            self._q = np.zeros(nq)
-            self._lM = np.zeros(nm)
-            buf, self._lm_eval = self._lm_fun.buffer()
-            buf.set_arg(0, memoryview(self._q))
-            buf.set_res(0, memoryview(self._lM))
-            self._lm_buf = buf
         self.sim = self.view.simulator()
         self._f6 = np.zeros(6)
         self._mj_contact_force = mujoco.mj_contactForce
-        self._kinematics, self._com_pos = mujoco.mj_kinematics, mujoco.mj_comPos
         W = mujoco.mjtWarning
         self._warnings = [
             int(W.mjWARN_BADQACC),
@@ -226,27 +224,26 @@ class ReflexSimulation:
         ]
         self._warning_names = {int(w): W(w).name for w in self._warnings}
         self._warnings = np.array(self._warnings, dtype=np.intp)
-        if engine == "compiled":
-            from paretogait_plugins.models.gait2d.compiled import CompiledForces
-
-            self._compiled = CompiledForces(P)
-            c = self.coordinate_names
-            qadr = np.zeros(nq, dtype=np.int64)
-            vadr = np.zeros(nq, dtype=np.int64)
-            qadr[self._ours] = self._qpos_idx
-            vadr[self._ours] = self._dof_idx
-            sadr = int(m.sensor_adr[m.sensor("grf_foot_r").id])
-            if int(m.sensor_adr[m.sensor("grf_foot_l").id]) != sadr + 3:
-                raise RuntimeError("gait2d MJCF: foot contact sensors are not adjacent")
-            self._idx = np.concatenate(
-                [
-                    qadr,
-                    vadr,
-                    [c.index("pelvis_tx"), c.index("pelvis_ty"), c.index("pelvis_tilt"), c.index("lumbar_extension")],
-                    self._foot,
-                    [self._root, sadr],
-                ]
-            ).astype(np.int64)
+        # the model's compiled force step and the kernel's index table
+        self._forward = model.forward_step()
+        self._fns, self._lay = _step_layout(self._forward)
+        c = self.coordinate_names
+        qadr = np.zeros(nq, dtype=np.int64)
+        vadr = np.zeros(nq, dtype=np.int64)
+        qadr[self._ours] = self._qpos_idx
+        vadr[self._ours] = self._dof_idx
+        sadr = int(m.sensor_adr[m.sensor("grf_foot_r").id])
+        if int(m.sensor_adr[m.sensor("grf_foot_l").id]) != sadr + 3:
+            raise RuntimeError("gait2d MJCF: foot contact sensors are not adjacent")
+        self._idx = np.concatenate(
+            [
+                qadr,
+                vadr,
+                [c.index("pelvis_tx"), c.index("pelvis_ty"), c.index("pelvis_tilt"), c.index("lumbar_extension")],
+                self._foot,
+                [self._root, sadr],
+            ]
+        ).astype(np.int64)
 
     # ------------------------------------------------------------ sensors
     def foot_grf(self, out: np.ndarray) -> np.ndarray:
@@ -288,7 +285,7 @@ class ReflexSimulation:
         dt = self.timestep
         n = int(round(duration / dt))
         out = _Buffers(n, self.nq, self.nm, len(self.torque_names))
-        loop = self._loop_compiled if self.engine == "compiled" else self._loop_python
+        loop = self._loop_compiled
         status, message = "completed", ""
         with np.errstate(all="ignore"):  # divergence is reported as a status, not as NumPy warnings
             try:
@@ -307,13 +304,13 @@ class ReflexSimulation:
         max_trunk_angle: float, w0: np.ndarray,
     ) -> tuple[str, str]:
         """The Numba loop (:mod:`.kernel`); sets ``out.steps``, returns ``(status, message)``."""
-        from .kernel import STATUS_CODES, controller_arrays, run_kernel
+        from .kernel import STATUS_CODES, run_kernel
 
         sim, d, m = self.sim, self.sim.data, self.view.model
         a = np.array(sim.a, dtype=float)
         code, steps = run_kernel(
             m._address, d._address, n, self.timestep, d.qpos, d.qvel, d.qfrc_applied, d.ctrl, d.act, d.sensordata,
-            d.xpos, d.subtree_com, self._idx, a, self._compiled.arrays, controller_arrays(controller),
+            d.xpos, d.subtree_com, self._idx, a, self._fns, self._lay, controller.kernel_arrays(),
             np.array([min_pelvis_height, max_trunk_angle], dtype=float),
             out.Q, out.QD, out.A, out.E, out.F, out.AT, out.ET, out.GRF, out.ST,
         )
@@ -333,56 +330,6 @@ class ReflexSimulation:
         elif status == "numerical_nan":
             message = f"non-finite state after step {steps - 1}"
         return status, message
-
-    def _loop_python(
-        self, controller: ReflexController, n: int, out: _Buffers, min_pelvis_height: float,
-        max_trunk_angle: float, w0: np.ndarray,
-    ) -> tuple[str, str]:
-        """The NumPy reference loop; keeps ``out.steps`` current, returns ``(status, message)``."""
-        c = self.coordinate_names
-        i_ty, i_tilt, i_lum = c.index("pelvis_ty"), c.index("pelvis_tilt"), c.index("lumbar_extension")
-        sim = self.sim
-        d = sim.data
-        grf = np.zeros((2, 2))
-        dx = np.zeros(2)
-        q, qd = self._q, np.zeros(self.nq)
-        ours, qpi, dfi = self._ours, self._qpos_idx, self._dof_idx
-        ol = list(ours)
-        a_ty, a_tilt, a_lum = (int(qpi[ol.index(i)]) for i in (i_ty, i_tilt, i_lum))
-        qpos = d.qpos
-        controller.reset()
-        for k in range(n):
-            out.steps = k
-            q[ours] = d.qpos[qpi]
-            qd[ours] = d.qvel[dfi]
-            forces = self.view.applied_forces(d.qpos, d.qvel, sim.a)
-            F = forces[1]
-            self._lm_eval()
-            self.foot_grf(grf)  # contacts of the last constraint solve (t_k-1, as the compiled engine)
-            self._kinematics(self.view.model, d)  # ankle and COM positions at t_k
-            self._com_pos(self.view.model, d)
-            np.subtract(d.xpos[self._foot, 0], d.subtree_com[self._root, 0], out=dx)
-            e, et = controller.update(F, self._lM, q, qd, grf[:, 1], dx)
-            out.Q[k], out.QD[k], out.A[k], out.E[k], out.F[k] = q, qd, sim.a, e, F
-            out.AT[k], out.ET[k], out.GRF[k], out.ST[k] = d.act, et, grf, controller.state
-            sim.step(e, et, forces=forces)
-            if not math.isfinite(d.qpos.sum() + d.qvel.sum() + sim.a.sum()):
-                out.steps = k + 1
-                return "numerical_nan", f"non-finite state after step {k}"
-            w = self.warning_counts()
-            if (w > w0).any():
-                names = [self._warning_names[self._warnings[j]] for j in np.flatnonzero(w > w0)]
-                return "numerical_warning", f"MuJoCo warning(s) {names} at step {k}"
-            q_ty = qpos[a_ty]
-            trunk = qpos[a_tilt] + qpos[a_lum]
-            if q_ty < min_pelvis_height:
-                out.steps = k + 1
-                return "fall_pelvis_height", f"pelvis_ty {q_ty:.3f} m < {min_pelvis_height} m"
-            if abs(trunk) > max_trunk_angle:
-                out.steps = k + 1
-                return "fall_trunk_angle", f"|trunk angle| {abs(trunk):.3f} rad > {max_trunk_angle} rad"
-        out.steps = n
-        return "completed", ""
 
 
 def simulate(

@@ -1,0 +1,60 @@
+"""gait2d's forward force step: the CasADi view's own functions, compiled to C for forward simulation.
+
+The forward simulation (MuJoCo integrates the skeleton and the contacts)
+needs, per time step, what MuJoCo does not model: the muscle and passive
+joint torques, the muscle forces and the fibre lengths the controller
+senses, and the muscle state derivative.  They are **the CasADi view's
+functions**, called by name and composed here, then generated as C and
+compiled once per model (:func:`paretogait.codegen.compile_function`, cached
+on disk by the hash of the generated code): there is no second
+implementation of the muscle physics, and a change of a muscle parameter or
+equation reaches collocation and forward simulation alike.
+
+``forces(q, qdot, a) -> (tau_applied[nq], F[nm], lMtilde[nm])``
+    ``tau_applied = R^T F + tau_passive`` in the model's coordinate order
+    (``forward_forces``), ``lMtilde`` from ``muscle_forces``.
+``activation(e, a) -> (adot[nm])``
+    the activation dynamics (``activation_dynamics``); the simulation
+    advances ``a`` with it (explicit Euler at MuJoCo's time step).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = ["ForwardStep", "forward_step", "forward_step_functions"]
+
+
+def forward_step_functions(view: Any) -> dict[str, Any]:
+    """The two ``casadi.Function`` objects of the forward step (see the module docstring), built from ``view``."""
+    import casadi as ca
+
+    fns = view.functions
+    nq, nm = view.nq, view.nm
+    q, qdot, a, e = ca.SX.sym("q", nq), ca.SX.sym("qdot", nq), ca.SX.sym("a", nm), ca.SX.sym("e", nm)
+    ff = fns["forward_forces"](q=q, qdot=qdot, a=a)
+    mf = fns["muscle_forces"](q=q, qdot=qdot, a=a)
+    forces = ca.Function(
+        "gait2d_forces", [q, qdot, a], [ff["tau_applied"], ff["F"], mf["lMtilde"]],
+        ["q", "qdot", "a"], ["tau_applied", "F", "lMtilde"],
+    )
+    act = fns["activation_dynamics"](e=e, a=a)
+    activation = ca.Function("gait2d_activation", [e, a], [act["adot"]], ["e", "a"], ["adot"])
+    return {"forces": forces, "activation": activation}
+
+
+@dataclass(frozen=True)
+class ForwardStep:
+    """The compiled forward step: :class:`paretogait.codegen.CompiledFunction` objects ``forces`` and ``activation``."""
+
+    forces: Any
+    activation: Any
+
+
+def forward_step(view: Any) -> ForwardStep:
+    """Compile (or load from the cache) the forward step of the CasADi view ``view``."""
+    from paretogait.codegen import compile_function
+
+    f = forward_step_functions(view)
+    return ForwardStep(compile_function(f["forces"]), compile_function(f["activation"]))
