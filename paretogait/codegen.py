@@ -249,7 +249,7 @@ def compile_function(fn: Any, *, name: str | None = None, folder: Path | None = 
         cmd = [*cc, *CFLAGS, str(src_path), "-o", str(built), "-lm"]
         if shutil.which(cc[0]) is None:
             raise RuntimeError(f"no C compiler {cc[0]!r} found (set CC) to compile the CasADi function {name!r}")
-        proc = subprocess.run(cmd, capture_output=True, text=True)
+        proc = subprocess.run(cmd, check=False, capture_output=True, text=True)
         if proc.returncode != 0:
             raise RuntimeError(f"compiling the CasADi function {name!r} failed: {proc.stderr.strip()[:2000]}")
         os.replace(built, lib)
@@ -287,8 +287,8 @@ _LIBS: dict[str, ctypes.CDLL] = {}
 _VOID2 = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
 
 
-from numba import config as _numba_config  # noqa: E402
-from numba import njit  # noqa: E402
+from numba import config as _numba_config
+from numba import njit
 
 if _numba_config.DISABLE_JIT:
 
@@ -314,13 +314,13 @@ else:
     from numba.extending import intrinsic
 
     @intrinsic
-    def call_ptr2(typingctx: Any, fptr: Any, a: Any, b: Any) -> Any:  # noqa: ARG001
+    def call_ptr2(typingctx: Any, fptr: Any, a: Any, b: Any) -> Any:
         """Call the C function ``void f(void*, void*)`` at address ``fptr`` (all three integers)."""
         if not all(isinstance(t, types.Integer) for t in (fptr, a, b)):
             return None
         sig = types.void(fptr, a, b)
 
-        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:  # noqa: ARG001
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
             i8p = ir.IntType(8).as_pointer()
             fnty = ir.FunctionType(ir.VoidType(), [i8p, i8p])
             f = builder.inttoptr(args[0], fnty.as_pointer())

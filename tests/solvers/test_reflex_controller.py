@@ -1,16 +1,17 @@
-"""Reflex FSM controller (seed 001, Table 1) and its MuJoCo forward simulation (issue 5, first layer)."""
+"""Reflex FSM controller (seed 001, Table 1) and its MuJoCo forward simulation (issue 5, first layer).
+
+The law runs in the simulation kernel (``kernel.controller_step``); these tests step that single
+implementation from Python (``kernel.ControllerStepper``) on chosen sensor values.
+"""
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
-
 from paretogait_plugins.solvers.reflex import (
     ParameterBoundsError,
     ReflexController,
     UncoveredMuscleError,
-    fsm_next,
     simulate,
 )
 from paretogait_plugins.solvers.reflex.controller import (
@@ -18,8 +19,8 @@ from paretogait_plugins.solvers.reflex.controller import (
     EARLY_SWING,
     LATE_STANCE,
     LATE_SWING,
-    _fsm_scalar,
 )
+from paretogait_plugins.solvers.reflex.kernel import ControllerStepper, fsm_transition
 from paretogait_plugins.solvers.reflex.simulate import ReflexSimulation, default_initial_state
 
 DT = 0.001
@@ -37,8 +38,32 @@ FMAX = np.linspace(800.0, 5000.0, len(MUSCLES))
 NM, NQ = len(MUSCLES), len(COORDS)
 
 
+class Stepped:
+    """A controller's parameters and space, stepped by the kernel's ``controller_step``."""
+
+    def __init__(self, ctrl):
+        self.ctrl = ctrl
+        self.space, self.delay_steps, self.e_min = ctrl.space, ctrl.delay_steps, ctrl.e_min
+        self.contact_threshold = ctrl.contact_threshold
+        self.stepper = ControllerStepper(ctrl)
+
+    def update(self, *sensors):
+        return self.stepper.update(*sensors)
+
+    def set_params(self, x):
+        self.ctrl.set_params(x)
+
+    @property
+    def state(self):
+        return self.stepper.state
+
+    @property
+    def state_names(self):
+        return self.stepper.state_names
+
+
 def make(params=None, **kw):
-    return ReflexController(MUSCLES, FMAX, COORDS, TORQUES, timestep=DT, params=params, **kw)
+    return Stepped(ReflexController(MUSCLES, FMAX, COORDS, TORQUES, timestep=DT, params=params, **kw))
 
 
 def zeros_params(c, keep=()):
@@ -62,26 +87,25 @@ def step(c, F=None, lM=None, q=None, qd=None, grf=(500.0, 500.0), d=(0.1, 0.1)):
 
 
 # ------------------------------------------------------------------ FSM
+def fsm_next(states, contact, d, dls, dlsw):
+    return [fsm_transition(int(st), bool(c), float(x), dls, dlsw) for st, c, x in zip(states, contact, d)]
+
+
 def test_fsm_transitions_synthetic():
     dls, dlsw = 0.0, 0.05
-    s = np.array([EARLY_STANCE, LATE_STANCE, EARLY_SWING, LATE_SWING])
+    s = [EARLY_STANCE, LATE_STANCE, EARLY_SWING, LATE_SWING]
     # contact kept, ankle ahead of the COM: stance stays early; swing states jump to early stance
-    assert list(fsm_next(s, [1, 1, 1, 1], [0.2] * 4, dls, dlsw)) == [EARLY_STANCE, LATE_STANCE, EARLY_STANCE, EARLY_STANCE]
+    assert fsm_next(s, [1, 1, 1, 1], [0.2] * 4, dls, dlsw) == [EARLY_STANCE, LATE_STANCE, EARLY_STANCE, EARLY_STANCE]
     # contact kept, ankle behind the COM: early -> late stance
-    assert fsm_next(np.array([EARLY_STANCE]), [1], [-0.01], dls, dlsw)[0] == LATE_STANCE
+    assert fsm_next([EARLY_STANCE], [1], [-0.01], dls, dlsw) == [LATE_STANCE]
     # contact lost from either stance state -> early swing (whatever d)
-    assert list(fsm_next(s[:2], [0, 0], [-0.3, 0.3], dls, dlsw)) == [EARLY_SWING, EARLY_SWING]
+    assert fsm_next(s[:2], [0, 0], [-0.3, 0.3], dls, dlsw) == [EARLY_SWING, EARLY_SWING]
     # swing: early -> late when the ankle passes ahead of the COM by more than d_late_swing
-    assert fsm_next(np.array([EARLY_SWING]), [0], [0.04], dls, dlsw)[0] == EARLY_SWING
-    assert fsm_next(np.array([EARLY_SWING]), [0], [0.06], dls, dlsw)[0] == LATE_SWING
+    assert fsm_next([EARLY_SWING], [0], [0.04], dls, dlsw) == [EARLY_SWING]
+    assert fsm_next([EARLY_SWING], [0], [0.06], dls, dlsw) == [LATE_SWING]
     # only forward transitions: late swing does not go back, late stance does not go back
-    assert fsm_next(np.array([LATE_SWING]), [0], [-0.5], dls, dlsw)[0] == LATE_SWING
-    assert fsm_next(np.array([LATE_STANCE]), [1], [0.5], dls, dlsw)[0] == LATE_STANCE
-    # the scalar fast path agrees with the vectorised function
-    rng = np.random.default_rng(0)
-    for _ in range(200):
-        st, ct, dd = int(rng.integers(4)), bool(rng.integers(2)), float(rng.normal(0, 0.1))
-        assert _fsm_scalar(st, ct, dd, dls, dlsw) == fsm_next(np.array([st]), [ct], [dd], dls, dlsw)[0]
+    assert fsm_next([LATE_SWING], [0], [-0.5], dls, dlsw) == [LATE_SWING]
+    assert fsm_next([LATE_STANCE], [1], [0.5], dls, dlsw) == [LATE_STANCE]
 
 
 def test_controller_cycles_through_states_from_contact_and_distance():
@@ -237,6 +261,18 @@ def test_parameter_out_of_bounds_names_it():
         make({"nope": 1.0})
     assert len(c.space) == len(set(c.space.names))
     assert np.all(c.space.lower <= c.space.default) and np.all(c.space.default <= c.space.upper)
+
+
+def test_set_params_reaches_the_kernel_tables_of_the_next_run():
+    c = ReflexController(MUSCLES, FMAX, COORDS, TORQUES, timestep=DT, params={"RF.stance.c": 0.2})
+    i = idx("rectus_femoris_r")
+    e, _ = ControllerStepper(c).update(np.zeros(NM), np.ones(NM), np.zeros(NQ), np.zeros(NQ),
+                                       np.array([500.0, 500.0]), np.array([0.3, 0.3]))
+    assert e[i] == pytest.approx(0.2)
+    c.set_params(c.space.vector({"RF.stance.c": 0.4}))
+    e, _ = ControllerStepper(c).update(np.zeros(NM), np.ones(NM), np.zeros(NQ), np.zeros(NQ),
+                                       np.array([500.0, 500.0]), np.array([0.3, 0.3]))
+    assert e[i] == pytest.approx(0.4)
 
 
 def test_uncovered_muscle_error_names_it():

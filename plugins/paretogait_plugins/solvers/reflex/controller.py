@@ -66,21 +66,22 @@ turns a design vector into the kernel's tables (:meth:`ReflexController.kernel_a
 from __future__ import annotations
 
 from collections import namedtuple
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
 from .parameters import DesignSpace, ParameterSpec, UncoveredMuscleError
 
 __all__ = [
-    "STATES",
+    "ABBREVIATIONS",
     "EARLY_STANCE",
-    "LATE_STANCE",
     "EARLY_SWING",
+    "LATE_STANCE",
     "LATE_SWING",
     "LAW_TABLE",
-    "ABBREVIATIONS",
     "NEURAL_DELAYS",
+    "STATES",
     "ControllerArrays",
     "ReflexController",
 ]
@@ -266,7 +267,7 @@ ControllerArrays = namedtuple(
 
 
 def _split(name: str) -> tuple[str, str]:
-    if name.endswith("_r") or name.endswith("_l"):
+    if name.endswith(("_r", "_l")):
         return name[:-2], name[-1]
     raise UncoveredMuscleError(f"muscle {name!r}: no side suffix '_r'/'_l'; the reflex controller needs one")
 
@@ -358,7 +359,7 @@ class ReflexController:
 
         # ---------------------------------------------------- delays, sensor buffer
         dt = self.timestep
-        self.delay_steps = np.array([int(round(NEURAL_DELAYS[b] / dt)) for b in bases], dtype=np.intp)
+        self.delay_steps = np.array([round(NEURAL_DELAYS[b] / dt) for b in bases], dtype=np.intp)
         self.nbuf = int(self.delay_steps.max()) + 1
         ci = {c: i for i, c in enumerate(self.coordinate_names)}
         need = ["pelvis_tx", "pelvis_tilt", "lumbar_extension", "hip_flexion_r", "hip_flexion_l", "knee_angle_r", "knee_angle_l"]
@@ -438,7 +439,7 @@ class ReflexController:
 
     # ------------------------------------------------------------ construction
     @classmethod
-    def for_model(cls, model: Any, *, timestep: float, params: Any = None, **kw: Any) -> "ReflexController":
+    def for_model(cls, model: Any, *, timestep: float, params: Any = None, **kw: Any) -> ReflexController:
         """From a gait2d model (``model.parameters()``: muscles, F_max, coordinates, torque actuators)."""
         P = model.parameters()
         return cls(

@@ -40,7 +40,7 @@ from numba import njit
 
 from paretogait.codegen import call_flat, call_ptr2, symbol_address
 
-__all__ = ["ControllerStepper", "MJ_STEP", "STATUS_CODES", "controller_step", "fsm_transition", "run_kernel"]
+__all__ = ["MJ_STEP", "STATUS_CODES", "ControllerStepper", "controller_step", "fsm_transition", "run_kernel"]
 
 
 def _mujoco_library() -> str:
@@ -164,7 +164,7 @@ def controller_step(
         if lg >= 0 and fsm[lg] >= 2:
             col = 1
         v = t_kp[t] * (t_target[t, col] - q[c]) - t_kd[t] * qd[c]
-        et[t] = -1.0 if v < -1.0 else (1.0 if v > 1.0 else v)
+        et[t] = -1.0 if v < -1.0 else (min(v, 1.0))
     C.counter[0] = k + 1
 
 

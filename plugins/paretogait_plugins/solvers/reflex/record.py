@@ -15,6 +15,7 @@ data) is the last complete cycle, the most settled one.
 
 from __future__ import annotations
 
+import itertools
 from typing import Any
 
 import numpy as np
@@ -23,7 +24,7 @@ from paretogait.records import Trajectory
 
 from .simulate import SimulationResult
 
-__all__ = ["FastSignals", "contact_mask", "heel_strikes", "signals_function", "trajectory_from_simulation", "gait_figures"]
+__all__ = ["FastSignals", "contact_mask", "gait_figures", "heel_strikes", "signals_function", "trajectory_from_simulation"]
 
 
 def contact_mask(t: np.ndarray, fy: np.ndarray, threshold: float, min_gap: float = 0.05) -> np.ndarray:
@@ -184,7 +185,7 @@ def gait_figures(model: Any, t: np.ndarray, grf_r: np.ndarray, grf_l: np.ndarray
     out["flight_fraction"] = float((~on_r & ~on_l).mean())
     out["peak_vertical_grf_bw"] = float(fy_r[sel].max() / model.weight)
     flights = []
-    for a, b in zip(hs[:-1], hs[1:]):
+    for a, b in itertools.pairwise(hs):
         s = (t >= a) & (t < b)
         flights.append(bool(np.any(~on_r_all[s] & ~on_l_all[s])))
     out["flight_in_every_cycle"] = float(all(flights[1:]) if len(flights) > 1 else flights[0])
