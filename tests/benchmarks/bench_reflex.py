@@ -9,9 +9,14 @@
 controller included: muscle forces, reflex laws, MuJoCo) and prints the
 real-time factor (simulated seconds per wall second) of the compiled loop at
 1 ms and 2 ms (best and median of ``--repeat`` runs: on the 2-core virtual
-machine the same run varies by up to 50 %), of the NumPy reference loop, and
-of bare ``mj_step`` on the same model (no muscles, no controller), after a
-warm-up (Numba's compilation excluded; it is cached on disk).
+machine the same run varies by up to 50 %) and of bare ``mj_step`` on the
+same model (no muscles, no controller; 2000 steps, timed right after each
+2 ms run so that both see the same load), and the ratio of the two 2 ms
+rates (the figure issue 15 asks to reach 0.8; more robust under load than
+either rate), after a warm-up (Numba's compilation and the C compilation of
+the model's force step excluded; both are cached on disk).  ``--profile``
+adds the cost per call of the parts of a step, each timed in a compiled
+loop over the recorded walking states.
 
 ``walk`` runs CMA-ES (``studies/walking_reflex.toml``'s fitness, population
 on ``--workers`` processes) from the controller's default parameters until
@@ -19,7 +24,7 @@ the best design walks the 10 s without falling with both half-run speeds
 within 10 % of 1.3 m/s, and prints the wall time, generations and
 simulations it took.
 
-Targets printed beside the figures: RTF >= 150 (one core), < 30 min to walk.
+Targets printed beside the figures: RTF >= 150 and >= 0.8x bare mj_step (one core), < 30 min to walk.
 """
 
 from __future__ import annotations
@@ -82,32 +87,111 @@ def rtf(args: argparse.Namespace) -> None:
         x = np.where(np.isnan(stored), design.space.default, stored)
     print(machine())
     state = design.initial_state(x, solver.speed)
-    for engine, dt, dur in (("compiled", 0.002, 10.0), ("compiled", 0.001, 10.0), ("python", 0.002, 2.0)):
-        sim = ReflexSimulation(model, timestep=dt, engine=engine)
-        ctrl = ReflexController.for_model(model, timestep=dt, params=design.controller_params(x))
-        sim.run(ctrl, duration=0.05, initial_state=state)  # warm-up (Numba loads its cache)
-        times, res = [], None
-        for _ in range(args.repeat if engine == "compiled" else 2):
-            t = time.perf_counter()
-            res = sim.run(ctrl, duration=dur, initial_state=state)
-            times.append(time.perf_counter() - t)
-        best, med = min(times), float(np.median(times))
-        steps = len(res.time)
-        print(f"{engine:8s} dt={dt * 1e3:.0f} ms: {res.status}, {res.time_reached:.1f} s simulated; "
-              f"real-time factor best {res.time_reached / best:6.1f} ({best / steps * 1e6:.1f} us/step), "
-              f"median {res.time_reached / med:6.1f} ({med / steps * 1e6:.1f} us/step) of {len(times)} runs")
-    # bare MuJoCo on the same model and state (no muscle forces, no controller)
-    sim = ReflexSimulation(model, timestep=0.002)
-    m, d = sim.view.model, sim.sim.data
-    for _ in range(2):
-        sim.sim.reset(state["q"], state["qdot"])
+    bare_sim = ReflexSimulation(model, timestep=0.002)
+
+    def bare() -> float:
+        """Seconds for 2000 bare mj_step of the same model from the same state (no muscles: it falls)."""
+        m, d = bare_sim.view.model, bare_sim.sim.data
+        bare_sim.sim.reset(state["q"], state["qdot"])
         t = time.perf_counter()
         for _ in range(2000):
             mujoco.mj_step(m, d)
-        el = time.perf_counter() - t
-    print(f"bare mj_step dt=2 ms (model falls, no muscles): {el / 2000 * 1e6:.1f} us/step "
-          f"-> real-time factor {4.0 / el:6.1f}")
-    print("target: real-time factor >= 150 on one core, controller included")
+        return time.perf_counter() - t
+
+    bare()
+    rates = {}
+    res2 = None
+    for dt, dur in ((0.002, 10.0), (0.001, 10.0)):
+        sim = ReflexSimulation(model, timestep=dt)
+        ctrl = ReflexController.for_model(model, timestep=dt, params=design.controller_params(x))
+        sim.run(ctrl, duration=0.05, initial_state=state)  # warm-up (Numba loads its cache)
+        times, bares, res = [], [], None
+        for _ in range(args.repeat):
+            t = time.perf_counter()
+            res = sim.run(ctrl, duration=dur, initial_state=state)
+            times.append(time.perf_counter() - t)
+            if dt == 0.002:
+                bares.append(bare())
+        best, med = min(times), float(np.median(times))
+        steps = len(res.time)
+        rates[dt] = (res.time_reached / best, res.time_reached / med)
+        print(f"compiled dt={dt * 1e3:.0f} ms: {res.status}, {res.time_reached:.1f} s simulated; "
+              f"real-time factor best {rates[dt][0]:6.1f} ({best / steps * 1e6:.2f} us/step), "
+              f"median {rates[dt][1]:6.1f} ({med / steps * 1e6:.2f} us/step) of {len(times)} runs")
+        if dt == 0.002:
+            res2 = res
+            b_best, b_med = 4.0 / min(bares), 4.0 / float(np.median(bares))
+            print(f"bare mj_step dt=2 ms (model falls, no muscles): best {min(bares) / 2000 * 1e6:.2f} us/step "
+                  f"-> real-time factor {b_best:6.1f}, median {b_med:6.1f} of {len(bares)} runs")
+            print(f"ratio compiled / bare mj_step at 2 ms: best {rates[dt][0] / b_best:.3f}, "
+                  f"median {rates[dt][1] / b_med:.3f}")
+    print("targets: real-time factor >= 150 at 2 ms on one core, controller included; ratio >= 0.8")
+    if args.profile:
+        profile(model, res2, design.controller_params(x))
+
+
+def profile(model, res, params) -> None:  # noqa: ANN001
+    """Cost per call of the parts of a step, in compiled loops over the recorded walking states."""
+    import mujoco
+    from numba import njit
+
+    from paretogait.codegen import call_flat, call_ptr2
+    from paretogait_plugins.solvers.reflex.controller import ReflexController
+    from paretogait_plugins.solvers.reflex.kernel import MJ_STEP, controller_step
+    from paretogait_plugins.solvers.reflex.simulate import ReflexSimulation
+
+    @njit(cache=False)
+    def loop_flat(addr, X, Y):  # noqa: ANN001, ANN202
+        for k in range(X.shape[0]):
+            call_flat(addr, X[k], Y[k])
+
+    @njit(cache=False)
+    def loop_ctrl(F, L, Q, QD, G, D, C, e, et):  # noqa: ANN001, ANN202
+        for k in range(F.shape[0]):
+            controller_step(F[k], L[k], Q[k], QD[k], G[k], D[k], C, e, et)
+
+    @njit(cache=False)
+    def loop_step(f1, f2, mp, dp, n):  # noqa: ANN001, ANN202
+        for _ in range(n):
+            call_ptr2(f1, mp, dp)
+            call_ptr2(f2, mp, dp)
+
+    step = model.forward_step()
+    n = len(res.time)
+    f, g = step.forces, step.activation
+    Xf = np.zeros((n, f.n_in))
+    for name, arr in (("q", res.q), ("qdot", res.qdot), ("a", res.a)):
+        Xf[:, f.inputs[name][0]:f.inputs[name][0] + arr.shape[1]] = arr
+    Xg = np.zeros((n, g.n_in))
+    for name, arr in (("e", res.e), ("a", res.a)):
+        Xg[:, g.inputs[name][0]:g.inputs[name][0] + arr.shape[1]] = arr
+    Yf, Yg = np.zeros((n, f.n_out)), np.zeros((n, g.n_out))
+    lM = Yf[:, f.outputs["lMtilde"][0]:f.outputs["lMtilde"][0] + res.a.shape[1]]
+    ctrl = ReflexController.for_model(model, timestep=0.002, params=params)
+    G = np.ascontiguousarray(np.stack([res.grf_r[:, 1], res.grf_l[:, 1]], axis=1))
+    D = np.zeros((n, 2))
+    e, et = np.zeros(res.a.shape[1]), np.zeros(res.e_torque.shape[1])
+    sim = ReflexSimulation(model, timestep=0.002)
+    m, d = sim.view.model, sim.sim.data
+    parts = {
+        "forces (tau_applied, F, lMtilde)": lambda: loop_flat(f.address, Xf, Yf),
+        "activation (adot)": lambda: loop_flat(g.address, Xg, Yg),
+        "controller_step": lambda: loop_ctrl(np.ascontiguousarray(res.F), np.ascontiguousarray(lM), res.q, res.qdot,
+                                             G, D, ctrl.kernel_arrays(), e, et),
+        "mj_step1 + mj_step2 (falling model)": lambda: (sim.sim.reset(res.q[0], res.qdot[0]),
+                                                        loop_step(MJ_STEP[0], MJ_STEP[1], m._address, d._address, n)),
+    }
+    print(f"profile over {n} recorded states (best of 5):")
+    for label, fn in parts.items():
+        fn()
+        best = min(_timed(fn) for _ in range(5))
+        print(f"  {label:38s} {best / n * 1e6:6.3f} us/call")
+
+
+def _timed(fn) -> float:  # noqa: ANN001
+    t = time.perf_counter()
+    fn()
+    return time.perf_counter() - t
 
 
 def walk(args: argparse.Namespace) -> None:
@@ -148,6 +232,7 @@ def main() -> None:
     a.add_argument("--study", type=Path, default=ROOT / "studies" / "walking_reflex.toml")
     a.add_argument("--design", type=Path, default=None, help="default: the study's initial design")
     a.add_argument("--repeat", type=int, default=15, help="runs per compiled figure (best and median printed)")
+    a.add_argument("--profile", action="store_true", help="also time the parts of a step")
     b = sub.add_parser("walk")
     b.add_argument("--study", type=Path, default=ROOT / "studies" / "walking_reflex.toml")
     b.add_argument("--workers", type=int, default=2)

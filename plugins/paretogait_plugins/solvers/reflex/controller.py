@@ -251,10 +251,11 @@ _check_table()
 ControllerArrays = namedtuple(
     "ControllerArrays",
     [
-        # W (nm x 4 states x 4 groups x NSENS): affine law weights; cols (nm x NSENS): sensor column of
-        # each weight; delay (nm): neural delay in steps; inv_fmax (nm); Mq (5 x nq): q -> trunk angle,
-        # hip r/l, knee flexion r/l; leg (nm): 0 right, 1 left
-        "W", "cols", "delay", "inv_fmax", "Mq", "leg",
+        # the affine law weights W[i, state, group, :] (nm x 4 x 4 x NSENS) without their zeros, in
+        # order: for b = (i * 4 + state) * 4 + group, entries w_ptr[b]:w_ptr[b + 1] of w_val (weight) and
+        # w_col (sensor column); delay (nm): neural delay in steps; inv_fmax (nm); Mq (5 x nq): q -> trunk
+        # angle, hip r/l, knee flexion r/l; leg (nm): 0 right, 1 left
+        "w_ptr", "w_col", "w_val", "delay", "inv_fmax", "Mq", "leg",
         # torque actuators: coordinate, leg (-1: none), P and D gains, [stance, swing] targets
         "t_coord", "t_leg", "t_kp", "t_kd", "t_target",
         # e_min, contact threshold (N), d_late_stance, d_late_swing (m), target speed (m/s),
@@ -500,9 +501,15 @@ class ReflexController:
         na = self.na
         buf = np.zeros((self.nbuf, self.nsens))
         buf[:, -1] = 1.0  # the constant-1 sensor column (affine terms)
+        W = self._W
+        nz = W != 0.0  # a zero weight adds 0 * (finite sensor): skipping it leaves every sum unchanged
+        cols = np.broadcast_to(self._cols[:, None, None, :], W.shape)
+        ptr = np.zeros(W.shape[0] * 16 + 1, dtype=np.int64)
+        np.cumsum(nz.sum(axis=3).ravel(), out=ptr[1:])
         return ControllerArrays(
-            np.ascontiguousarray(self._W),
-            np.ascontiguousarray(self._cols, dtype=np.int64),
+            ptr,
+            np.ascontiguousarray(cols[nz], dtype=np.int64),
+            np.ascontiguousarray(W[nz]),
             np.ascontiguousarray(self.delay_steps, dtype=np.int64),
             np.ascontiguousarray(self._inv_fmax),
             np.ascontiguousarray(self._Mq),

@@ -96,8 +96,8 @@ def controller_step(
     Sensors enter a ring buffer row (``~F``, ``~l``, trunk/hip/knee angles and
     rates, ``d`` per leg, ``v - v_target``, 1); each muscle reads the row of
     its neural delay; its four affine groups ``u_g = W[i, state, g] . sensors``
-    (stretch, torso PD, hip PD rectified, the linear terms not) are summed and
-    clipped to ``[e_min, 1]``.  At the first step the FSM starts from the
+    (stretch, torso PD, hip PD rectified, the linear terms not; the non-zero
+    weights only) are summed and clipped to ``[e_min, 1]``.  At the first step the FSM starts from the
     contact and ``d`` alone and the history is the current row.
     """
     nm = F.shape[0]
@@ -138,16 +138,18 @@ def controller_step(
             if rr != r:
                 for c in range(buf.shape[1]):
                     buf[rr, c] = buf[r, c]
-    W, cols, legs, delay = C.W, C.cols, C.leg, C.delay
-    ns = W.shape[3]
+    w_ptr, w_col, w_val, legs, delay = C.w_ptr, C.w_col, C.w_val, C.leg, C.delay
     for i in range(nm):
         st = fsm[legs[i]]
-        row = (k - delay[i]) % nbuf
+        row = r - delay[i]  # (k - delay) mod nbuf
+        if row < 0:
+            row += nbuf
+        b = (i * 4 + st) * 4
         total = 0.0
         for grp in range(4):
             u = 0.0
-            for j in range(ns):
-                u += W[i, st, grp, j] * buf[row, cols[i, j]]
+            for p in range(w_ptr[b + grp], w_ptr[b + grp + 1]):
+                u += w_val[p] * buf[row, w_col[p]]
             if grp < 3 and u < 0.0:
                 u = 0.0
             total += u
