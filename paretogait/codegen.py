@@ -5,7 +5,7 @@ CasADi generates its C (``Function.generate``), a small wrapper gives it the
 flat calling convention ``void f(const double* in, double* out)`` (every
 input, dense and column-major, one after the other in ``in``; the outputs
 likewise in ``out``), and the system C compiler (``$CC``, default ``gcc``;
-``-O3 -fPIC -shared``, no fast-math, so that the results equal CasADi's own
+:data:`CFLAGS`, no fast-math, so that the results equal CasADi's own
 evaluation to round-off) builds a shared library.
 
 The library is cached in ``$PARETOGAIT_CACHE_DIR/codegen`` (default
@@ -54,8 +54,10 @@ __all__ = [
     "symbol_address",
 ]
 
-#: Compiler flags (with ``$CC``); part of the cache key.
-CFLAGS = ("-O3", "-fPIC", "-shared")
+#: Compiler flags (with ``$CC``); part of the cache key.  ``-freciprocal-math`` turns the generated
+#: code's divisions by constants into multiplications (about 8 % faster for gait2d's forces, results
+#: within a few ulp of CasADi's own evaluation); no ``-ffast-math`` (it would also assume finite values).
+CFLAGS = ("-O3", "-fno-math-errno", "-freciprocal-math", "-fPIC", "-shared")
 
 
 class CacheWarning(UserWarning):

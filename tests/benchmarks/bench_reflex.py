@@ -10,10 +10,11 @@ controller included: muscle forces, reflex laws, MuJoCo) and prints the
 real-time factor (simulated seconds per wall second) of the compiled loop at
 1 ms and 2 ms (best and median of ``--repeat`` runs: on the 2-core virtual
 machine the same run varies by up to 50 %) and of bare ``mj_step`` on the
-same model (no muscles, no controller; 2000 steps, timed right after each
-2 ms run so that both see the same load), and the ratio of the two 2 ms
+same model (no muscles, no controller; 5 s, timed right before and after
+each 2 ms run so that both see the same load), and the ratio of the two 2 ms
 rates (the figure issue 15 asks to reach 0.8; more robust under load than
-either rate), after a warm-up (Numba's compilation and the C compilation of
+either rate): best against best, and the median over the runs of each run
+against its neighbouring bare runs, after a warm-up (Numba's compilation and the C compilation of
 the model's force step excluded; both are cached on disk).  ``--profile``
 adds the cost per call of the parts of a step, each timed in a compiled
 loop over the recorded walking states.
@@ -90,11 +91,11 @@ def rtf(args: argparse.Namespace) -> None:
     bare_sim = ReflexSimulation(model, timestep=0.002)
 
     def bare() -> float:
-        """Seconds for 2000 bare mj_step of the same model from the same state (no muscles: it falls)."""
+        """Seconds for 2500 bare mj_step (5 s) of the same model from the same state (no muscles: it falls)."""
         m, d = bare_sim.view.model, bare_sim.sim.data
         bare_sim.sim.reset(state["q"], state["qdot"])
         t = time.perf_counter()
-        for _ in range(2000):
+        for _ in range(2500):
             mujoco.mj_step(m, d)
         return time.perf_counter() - t
 
@@ -105,13 +106,16 @@ def rtf(args: argparse.Namespace) -> None:
         sim = ReflexSimulation(model, timestep=dt)
         ctrl = ReflexController.for_model(model, timestep=dt, params=design.controller_params(x))
         sim.run(ctrl, duration=0.05, initial_state=state)  # warm-up (Numba loads its cache)
-        times, bares, res = [], [], None
+        times, bares, pairs, res = [], [], [], None
         for _ in range(args.repeat):
+            b0 = bare() if dt == 0.002 else 0.0
             t = time.perf_counter()
             res = sim.run(ctrl, duration=dur, initial_state=state)
             times.append(time.perf_counter() - t)
             if dt == 0.002:
-                bares.append(bare())
+                b1 = bare()
+                bares += [b0, b1]
+                pairs.append((res.time_reached / times[-1]) / (5.0 / (0.5 * (b0 + b1))))
         best, med = min(times), float(np.median(times))
         steps = len(res.time)
         rates[dt] = (res.time_reached / best, res.time_reached / med)
@@ -120,11 +124,12 @@ def rtf(args: argparse.Namespace) -> None:
               f"median {rates[dt][1]:6.1f} ({med / steps * 1e6:.2f} us/step) of {len(times)} runs")
         if dt == 0.002:
             res2 = res
-            b_best, b_med = 4.0 / min(bares), 4.0 / float(np.median(bares))
-            print(f"bare mj_step dt=2 ms (model falls, no muscles): best {min(bares) / 2000 * 1e6:.2f} us/step "
+            b_best, b_med = 5.0 / min(bares), 5.0 / float(np.median(bares))
+            print(f"bare mj_step dt=2 ms (model falls, no muscles): best {min(bares) / 2500 * 1e6:.2f} us/step "
                   f"-> real-time factor {b_best:6.1f}, median {b_med:6.1f} of {len(bares)} runs")
-            print(f"ratio compiled / bare mj_step at 2 ms: best {rates[dt][0] / b_best:.3f}, "
-                  f"median {rates[dt][1] / b_med:.3f}")
+            print(f"ratio compiled / bare mj_step at 2 ms: best / best {rates[dt][0] / b_best:.3f}; "
+                  f"each run against the bare runs just before and after it: median {np.median(pairs):.3f} "
+                  f"(min {min(pairs):.3f}, max {max(pairs):.3f})")
     print("targets: real-time factor >= 150 at 2 ms on one core, controller included; ratio >= 0.8")
     if args.profile:
         profile(model, res2, design.controller_params(x))

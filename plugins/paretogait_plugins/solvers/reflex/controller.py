@@ -254,8 +254,9 @@ ControllerArrays = namedtuple(
         # the affine law weights W[i, state, group, :] (nm x 4 x 4 x NSENS) without their zeros, in
         # order: for b = (i * 4 + state) * 4 + group, entries w_ptr[b]:w_ptr[b + 1] of w_val (weight) and
         # w_col (sensor column); delay (nm): neural delay in steps; inv_fmax (nm); Mq (5 x nq): q -> trunk
-        # angle, hip r/l, knee flexion r/l; leg (nm): 0 right, 1 left
-        "w_ptr", "w_col", "w_val", "delay", "inv_fmax", "Mq", "leg",
+        # angle, hip r/l, knee flexion r/l, without its zeros (m_ptr, m_col, m_val as w_*); leg (nm): 0
+        # right, 1 left
+        "w_ptr", "w_col", "w_val", "delay", "inv_fmax", "m_ptr", "m_col", "m_val", "leg",
         # torque actuators: coordinate, leg (-1: none), P and D gains, [stance, swing] targets
         "t_coord", "t_leg", "t_kp", "t_kd", "t_target",
         # e_min, contact threshold (N), d_late_stance, d_late_swing (m), target speed (m/s),
@@ -265,6 +266,14 @@ ControllerArrays = namedtuple(
         "buf", "fsm", "counter",
     ],
 )
+
+
+def _sparse_rows(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Row pointers, column indices and values of the non-zeros of a 2-D array (row by row)."""
+    nz = M != 0.0
+    ptr = np.zeros(M.shape[0] + 1, dtype=np.int64)
+    np.cumsum(nz.sum(axis=1), out=ptr[1:])
+    return ptr, np.nonzero(nz)[1].astype(np.int64), np.ascontiguousarray(M[nz])
 
 
 def _split(name: str) -> tuple[str, str]:
@@ -512,7 +521,7 @@ class ReflexController:
             np.ascontiguousarray(W[nz]),
             np.ascontiguousarray(self.delay_steps, dtype=np.int64),
             np.ascontiguousarray(self._inv_fmax),
-            np.ascontiguousarray(self._Mq),
+            *_sparse_rows(self._Mq),
             np.ascontiguousarray(self.leg, dtype=np.int64),
             np.ascontiguousarray(self._t_coord, dtype=np.int64).reshape(na),
             np.ascontiguousarray(self._t_leg, dtype=np.int64).reshape(na),

@@ -109,13 +109,13 @@ def controller_step(
         buf[r, i] = F[i] * inv_fmax[i]
         buf[r, nm + i] = lMt[i]
     o_q, o_qd = 2 * nm, 2 * nm + 5
-    Mq = C.Mq
+    m_ptr, m_col, m_val = C.m_ptr, C.m_col, C.m_val
     for s in range(5):
         vq = 0.0
         vd = 0.0
-        for j in range(q.shape[0]):
-            vq += Mq[s, j] * q[j]
-            vd += Mq[s, j] * qd[j]
+        for p in range(m_ptr[s], m_ptr[s + 1]):
+            vq += m_val[p] * q[m_col[p]]
+            vd += m_val[p] * qd[m_col[p]]
         buf[r, o_q + s] = vq
         buf[r, o_qd + s] = vd
     o_d = 2 * nm + 10
