@@ -15,8 +15,9 @@ simulation therefore computes our muscle forces with the CasADi view's
 ``forward_forces`` Function (the very expressions collocation uses) and
 applies ``tau = R^T F + tau_passive`` through ``data.qfrc_applied``
 (:meth:`MujocoView.apply_forces`).  Muscle activations are integrated by
-:class:`Simulator` with the same smooth De Groote activation dynamics
-(explicit Euler at the MuJoCo time step).  The torque actuators (lumbar,
+:class:`Simulator` with the CasADi view's ``activation_dynamics`` (explicit
+Euler at the MuJoCo time step); the reflex solver's compiled loop uses the
+same functions generated as C (:mod:`.forward`).  The torque actuators (lumbar,
 arms) are MuJoCo ``general`` actuators with ``dyntype="filter"``: first-order
 excitation-to-activation dynamics with the same time constant and
 ``gain = max_torque``, exactly the CasADi view's equations.
@@ -302,13 +303,17 @@ class Simulator:
         self.view = view
         self.model = view.model
         self.data = mujoco.MjData(view.model)
-        mm = view.params.muscle_model
-        self._tau_act = mm["activation_time_constant"]
-        self._tau_deact = mm["deactivation_time_constant"]
-        self._b = mm["activation_smoothing"]
         self.a = np.full(len(view.params.muscles), 0.01)
         self.F = np.zeros(len(view.params.muscles))
         self._mj_step = mujoco.mj_step
+        nm = len(view.params.muscles)
+        self._e, self._a_in, self._adot = np.zeros(nm), np.zeros(nm), np.zeros(nm)
+        fn = view.casadi.activation_dynamics
+        buf, self._adot_eval = fn.buffer()
+        buf.set_arg(fn.index_in("e"), memoryview(self._e))
+        buf.set_arg(fn.index_in("a"), memoryview(self._a_in))
+        buf.set_res(fn.index_out("adot"), memoryview(self._adot))
+        self._adot_buffer = buf
 
     def reset(
         self,
@@ -329,10 +334,11 @@ class Simulator:
         mujoco.mj_forward(self.model, self.data)
 
     def activation_rate(self, e: np.ndarray, a: np.ndarray) -> np.ndarray:
-        """NumPy twin of the CasADi ``activation_dynamics`` (De Groote 2016)."""
-        f = 0.5 + 0.5 * np.tanh(self._b * (e - a))
-        s = 0.5 + 1.5 * a
-        return (f / (self._tau_act * s) + (1.0 - f) * s / self._tau_deact) * (e - a)
+        """The CasADi view's ``activation_dynamics`` (De Groote 2016) at ``(e, a)`` (zero-copy buffer)."""
+        self._e[:] = e
+        self._a_in[:] = a
+        self._adot_eval()
+        return self._adot.copy()
 
     def step(self, e: np.ndarray, e_torque: np.ndarray | None = None, *,
              forces: tuple[np.ndarray, np.ndarray] | None = None) -> None:
