@@ -12,7 +12,8 @@ The library is cached in ``$PARETOGAIT_CACHE_DIR/codegen`` (default
 ``$XDG_CACHE_HOME/paretogait/codegen``, ``~/.cache/paretogait/codegen``),
 keyed by the SHA-256 of the generated source, the compiler command and the
 CasADi version: a changed model parameter or equation changes the source and
-so the entry.  Each entry's metadata records the SHA-256 of its library; an
+so the entry.  At most :data:`MAX_ENTRIES` entries are kept (least recently
+used removed first); :func:`clear_cache` empties the folder.  Each entry's metadata records the SHA-256 of its library; an
 entry whose library is missing, truncated or altered is rebuilt with a
 one-line :class:`CacheWarning`, never trusted.  Writes are atomic (a
 temporary file renamed into place), so concurrent workers can share the
@@ -49,6 +50,7 @@ __all__ = [
     "CompiledFunction",
     "cache_dir",
     "call_flat",
+    "clear_cache",
     "call_ptr2",
     "compile_function",
     "symbol_address",
@@ -58,6 +60,10 @@ __all__ = [
 #: code's divisions by constants into multiplications (about 8 % faster for gait2d's forces, results
 #: within a few ulp of CasADi's own evaluation); no ``-ffast-math`` (it would also assume finite values).
 CFLAGS = ("-O3", "-fno-math-errno", "-freciprocal-math", "-fPIC", "-shared")
+
+
+#: Entries kept in the cache folder; the least recently used beyond this are removed after a build.
+MAX_ENTRIES = 200
 
 
 class CacheWarning(UserWarning):
@@ -242,6 +248,7 @@ def compile_function(fn: Any, *, name: str | None = None, folder: Path | None = 
         meta = lib.with_suffix(".json")
         problem = _check_entry(lib, meta)
         if problem is None:
+            os.utime(meta)  # recently used (pruning keeps it)
             return CompiledFunction(name, lib, symbol, ins, outs)
         if problem != "absent":
             warnings.warn(f"code-generation cache entry {lib.name} {problem}; rebuilding it", CacheWarning,
@@ -258,7 +265,31 @@ def compile_function(fn: Any, *, name: str | None = None, folder: Path | None = 
         _atomic_write(meta, json.dumps({"sha256": _sha256(lib), "function": name, "symbol": symbol,
                                         "casadi": ca.__version__, "command": cmd[:len(cc) + len(CFLAGS)]},
                                        indent=1).encode())
+    _prune(folder, MAX_ENTRIES)
     return CompiledFunction(name, lib, symbol, ins, outs)
+
+
+def _prune(folder: Path, keep: int) -> None:
+    """Remove the least recently used entries beyond ``keep`` (a loaded library stays mapped on POSIX)."""
+    metas = sorted(folder.glob("*.json"), key=lambda p: p.stat().st_mtime, reverse=True)
+    for meta in metas[keep:]:
+        for p in (meta.with_suffix(".so"), meta):
+            p.unlink(missing_ok=True)
+
+
+def clear_cache(folder: Path | None = None) -> int:
+    """Remove every entry of the code-generation cache; returns how many were removed."""
+    folder = Path(folder) if folder is not None else cache_dir()
+    if not folder.exists():
+        return 0
+    n = 0
+    for meta in folder.glob("*.json"):
+        meta.with_suffix(".so").unlink(missing_ok=True)
+        meta.unlink(missing_ok=True)
+        n += 1
+    for lib in folder.glob("*.so"):  # a library whose metadata was lost
+        lib.unlink(missing_ok=True)
+    return n
 
 
 def _check_entry(lib: Path, meta: Path) -> str | None:

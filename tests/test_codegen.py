@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
+import time
 import warnings
 
 import casadi as ca
@@ -93,3 +95,18 @@ def test_cache_folder_follows_the_environment(tmp_path, monkeypatch):
     assert codegen.cache_dir() == tmp_path / "xdg" / "paretogait" / "codegen"
     monkeypatch.setenv("PARETOGAIT_CACHE_DIR", str(tmp_path / "own"))
     assert codegen.cache_dir() == tmp_path / "own" / "codegen"
+
+
+def test_least_recently_used_entries_are_pruned_and_the_cache_can_be_cleared(tmp_path, monkeypatch):
+    monkeypatch.setattr(codegen, "MAX_ENTRIES", 2)
+    a = compile_function(tiny(1.0), folder=tmp_path)
+    b = compile_function(tiny(2.0), folder=tmp_path)
+    now = time.time()
+    os.utime(a.path.with_suffix(".json"), (now - 100, now - 100))
+    os.utime(b.path.with_suffix(".json"), (now - 50, now - 50))
+    compile_function(tiny(1.0), folder=tmp_path)  # loaded: becomes the most recent
+    c = compile_function(tiny(3.0), folder=tmp_path)  # a third entry: the least recent (scale 2) goes
+    libs = sorted(p.name for p in tmp_path.glob("tiny_*.so"))
+    assert len(libs) == 2 and a.path.name in libs and c.path.name in libs
+    assert codegen.clear_cache(tmp_path) == 2
+    assert not list(tmp_path.glob("tiny_*"))
