@@ -50,8 +50,8 @@ __all__ = [
     "CompiledFunction",
     "cache_dir",
     "call_flat",
-    "clear_cache",
     "call_ptr2",
+    "clear_cache",
     "compile_function",
     "symbol_address",
 ]

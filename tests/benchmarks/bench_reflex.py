@@ -35,13 +35,13 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-import argparse  # noqa: E402
-import datetime  # noqa: E402
-import platform  # noqa: E402
-import time  # noqa: E402
-from pathlib import Path  # noqa: E402
+import argparse
+import datetime
+import platform
+import time
+from pathlib import Path
 
-import numpy as np  # noqa: E402
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -64,7 +64,7 @@ def machine() -> str:
             f"MuJoCo {mujoco.__version__}, Numba {numba.__version__}")
 
 
-def build(study: Path):  # noqa: ANN201
+def build(study: Path):
     from paretogait.config import load_study_file
     from paretogait.runner import build_study
 
@@ -73,7 +73,6 @@ def build(study: Path):  # noqa: ANN201
 
 def rtf(args: argparse.Namespace) -> None:
     import mujoco
-
     from paretogait_plugins.solvers.reflex.controller import ReflexController
     from paretogait_plugins.solvers.reflex.simulate import ReflexSimulation
 
@@ -135,28 +134,27 @@ def rtf(args: argparse.Namespace) -> None:
         profile(model, res2, design.controller_params(x))
 
 
-def profile(model, res, params) -> None:  # noqa: ANN001
+def profile(model, res, params) -> None:
     """Cost per call of the parts of a step, in compiled loops over the recorded walking states."""
-    import mujoco
     from numba import njit
-
-    from paretogait.codegen import call_flat, call_ptr2
     from paretogait_plugins.solvers.reflex.controller import ReflexController
     from paretogait_plugins.solvers.reflex.kernel import MJ_STEP, controller_step
     from paretogait_plugins.solvers.reflex.simulate import ReflexSimulation
 
+    from paretogait.codegen import call_flat, call_ptr2
+
     @njit(cache=False)
-    def loop_flat(addr, X, Y):  # noqa: ANN001, ANN202
+    def loop_flat(addr, X, Y):
         for k in range(X.shape[0]):
             call_flat(addr, X[k], Y[k])
 
     @njit(cache=False)
-    def loop_ctrl(F, L, Q, QD, G, D, C, e, et):  # noqa: ANN001, ANN202
+    def loop_ctrl(F, L, Q, QD, G, D, C, e, et):
         for k in range(F.shape[0]):
             controller_step(F[k], L[k], Q[k], QD[k], G[k], D[k], C, e, et)
 
     @njit(cache=False)
-    def loop_step(f1, f2, mp, dp, n):  # noqa: ANN001, ANN202
+    def loop_step(f1, f2, mp, dp, n):
         for _ in range(n):
             call_ptr2(f1, mp, dp)
             call_ptr2(f2, mp, dp)
@@ -193,7 +191,7 @@ def profile(model, res, params) -> None:  # noqa: ANN001
         print(f"  {label:38s} {best / n * 1e6:6.3f} us/call")
 
 
-def _timed(fn) -> float:  # noqa: ANN001
+def _timed(fn) -> float:
     t = time.perf_counter()
     fn()
     return time.perf_counter() - t
