@@ -34,11 +34,15 @@ from __future__ import annotations
 
 import math
 import os
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
 
 from paretogait.codegen import call_flat, call_ptr2, symbol_address
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .controller import ReflexController
 
 __all__ = ["MJ_STEP", "STATUS_CODES", "ControllerStepper", "controller_step", "fsm_transition", "run_kernel"]
 
@@ -296,8 +300,8 @@ class ControllerStepper:
     ``(e, e_torque)`` (views of preallocated arrays: copy them to keep them).
     """
 
-    def __init__(self, controller: object) -> None:
-        self.arrays = controller.kernel_arrays()  # type: ignore[attr-defined]
+    def __init__(self, controller: ReflexController) -> None:
+        self.arrays = controller.kernel_arrays()
         self.e = np.zeros(len(self.arrays.inv_fmax))
         self.e_torque = np.zeros(len(self.arrays.t_kp))
 
