@@ -232,8 +232,7 @@ def compile_function(fn: Any, *, name: str | None = None, folder: Path | None = 
     name = name or fn.name()
     dense = _dense(fn, name)
     ins, outs = _slots(dense, "in"), _slots(dense, "out")
-    folder = Path(folder) if folder is not None else cache_dir()
-    folder.mkdir(parents=True, exist_ok=True)
+    folder = _writable(Path(folder) if folder is not None else cache_dir())
     cc = shlex.split(os.environ.get("CC", "gcc"))
     with tempfile.TemporaryDirectory(dir=folder, prefix="gen.") as tmp:
         gen = ca.CodeGenerator(f"{name}.c", {"casadi_real": "double", "with_header": False})
@@ -290,6 +289,20 @@ def clear_cache(folder: Path | None = None) -> int:
     for lib in folder.glob("*.so"):  # a library whose metadata was lost
         lib.unlink(missing_ok=True)
     return n
+
+
+def _writable(folder: Path) -> Path:
+    """``folder`` (created), or a private temporary folder with a one-line warning when it cannot be written."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        if os.access(folder, os.W_OK | os.X_OK):
+            return folder
+    except OSError:
+        pass
+    alt = Path(tempfile.gettempdir()) / f"paretogait-codegen-{os.getuid() if hasattr(os, 'getuid') else 'user'}"
+    warnings.warn(f"code-generation cache folder {folder} is not writable; using {alt}", CacheWarning, stacklevel=3)
+    alt.mkdir(mode=0o700, parents=True, exist_ok=True)
+    return alt
 
 
 def _check_entry(lib: Path, meta: Path) -> str | None:

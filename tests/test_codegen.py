@@ -110,3 +110,14 @@ def test_least_recently_used_entries_are_pruned_and_the_cache_can_be_cleared(tmp
     assert len(libs) == 2 and a.path.name in libs and c.path.name in libs
     assert codegen.clear_cache(tmp_path) == 2
     assert not list(tmp_path.glob("tiny_*"))
+
+
+def test_an_unwritable_cache_folder_falls_back_with_a_warning(tmp_path, monkeypatch):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    monkeypatch.setattr(codegen.tempfile, "gettempdir", lambda: str(tmp_path / "tmp"))
+    (tmp_path / "tmp").mkdir()
+    with pytest.warns(CacheWarning, match="is not writable; using"):
+        cf = compile_function(tiny(), folder=blocker / "cache")
+    assert cf.path.parent.parent == tmp_path / "tmp"
+    assert cf(x=np.zeros(3), y=np.eye(2))["ex"] == pytest.approx(1.0)
