@@ -35,8 +35,11 @@ from paretogait.records import SolveResult, Trajectory
 __all__ = [
     "CASADI_FUNCTIONS",
     "FAMILIES",
+    "FORWARD_STEP_FUNCTIONS",
     "CasadiView",
+    "CompiledStepFunction",
     "FloatingBase",
+    "ForwardStep",
     "ForwardView",
     "GaitModel",
     "Layout",
@@ -55,6 +58,7 @@ __all__ = [
     "Solver",
     "Variable",
     "check_casadi_view",
+    "check_forward_step",
     "check_weights",
 ]
 
@@ -453,6 +457,64 @@ def check_casadi_view(view: Any, layout: Layout) -> None:
         raise ValueError("casadi view: 'signal_names' differs from the outputs of 'signals'")
 
 
+#: The compiled functions of a forward step (:class:`ForwardStep`), each with
+#: its named inputs and outputs (layout order, SI units):
+#:
+#: * ``forces``: ``q, qdot, a`` -> ``tau_applied`` (N m|N, nq: muscle plus
+#:   passive joint torques, equal to the CasADi view's ``joint_torques``
+#:   ``tau`` at ``a_torque = 0``), ``F`` (N, nm: equal to ``muscle_forces``
+#:   ``F``), ``lMtilde`` (1, nm: normalised fibre lengths, ``muscle_forces``);
+#: * ``activation``: ``e, a`` -> ``adot`` (1/s, nm: ``activation_dynamics``).
+FORWARD_STEP_FUNCTIONS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "forces": (("q", "qdot", "a"), ("tau_applied", "F", "lMtilde")),
+    "activation": (("e", "a"), ("adot",)),
+}
+
+
+@runtime_checkable
+class CompiledStepFunction(Protocol):
+    """One compiled function of a :class:`ForwardStep` (:class:`paretogait.codegen.CompiledFunction`).
+
+    Flat calling convention ``void f(const double* in, double* out)`` at
+    ``address`` (what a compiled loop calls); ``inputs`` / ``outputs`` map
+    each name to ``(offset, (rows, cols))`` in the flat arrays of ``n_in`` /
+    ``n_out`` doubles; calling it with named inputs returns the outputs by name.
+    """
+
+    address: int
+    inputs: Mapping[str, tuple[int, tuple[int, int]]]
+    outputs: Mapping[str, tuple[int, tuple[int, int]]]
+    n_in: int
+    n_out: int
+
+    def __call__(self, **inputs: Any) -> dict[str, np.ndarray]: ...
+
+
+@runtime_checkable
+class ForwardStep(Protocol):
+    """The model's own forces and muscle state derivative for forward simulation, compiled.
+
+    Slots named as :data:`FORWARD_STEP_FUNCTIONS`: ``forces`` and
+    ``activation`` (:class:`CompiledStepFunction`).  They must come from the
+    same definition as the CasADi view (not a second copy of the physics)
+    and equal it to 1e-9 (checked by the conformance suite).
+    """
+
+    forces: CompiledStepFunction
+    activation: CompiledStepFunction
+
+
+def check_forward_step(step: Any) -> None:
+    """Raise :class:`ValueError` when ``step`` lacks a slot, input or output of :data:`FORWARD_STEP_FUNCTIONS`."""
+    for slot, (ins, outs) in FORWARD_STEP_FUNCTIONS.items():
+        f = getattr(step, slot, None)
+        if f is None:
+            raise ValueError(f"forward step: missing slot {slot!r}")
+        missing = sorted((set(ins) - set(f.inputs)) | (set(outs) - set(f.outputs)))
+        if missing:
+            raise ValueError(f"forward step: {slot!r} lacks inputs/outputs {missing}")
+
+
 @runtime_checkable
 class ForwardView(Protocol):
     """A model for forward simulation: a MuJoCo model plus a compiled step of the model's own forces.
@@ -467,16 +529,13 @@ class ForwardView(Protocol):
       contact force (3 values, world frame, the force the foot exerts; the
       GRF is minus it); ``contact_geom_side``: int array over geoms, the side
       index of each contact geom, -1 for the others.
-    * ``compiled_forces()``: the compiled step of the model's own forces: an
-      object whose ``arrays`` the compiled simulation loop passes to the
-      model's force kernel, and whose ``forward_forces(q, qdot, a)`` returns
-      the same step's ``(tau_applied (nq), F (nm, N), lMtilde (nm))`` for one
-      state (layout order): muscle plus passive joint torques, equal to the
-      CasADi view's ``joint_torques`` ``tau`` at ``a_torque = 0``, and ``F``
-      to ``muscle_forces`` (to 1e-9, checked by the conformance suite);
-    * ``applied_forces(qpos, qvel, a)``: the same forces, ``(qfrc in MuJoCo
-      dof order, F)``, for the readable (non-compiled) loop;
-      ``simulator()``: a stepper with ``reset(q, qdot, a, a_torque)``,
+    * ``forward_step()``: the compiled step of the model's own forces, a
+      :class:`ForwardStep` (``forces(q, qdot, a) -> tau_applied, F,
+      lMtilde``; ``activation(e, a) -> adot``), the same object for every
+      view of one model; the simulation loop applies ``tau_applied`` through
+      ``qfrc_applied`` and advances ``a`` with ``adot`` (explicit Euler at
+      the MuJoCo time step).
+    * ``simulator()``: a stepper with ``reset(q, qdot, a, a_torque)``,
       ``step(e, e_torque)``, ``data`` and ``a`` (activations).
     * ``q_to_qpos``, ``qpos_to_q``, ``qdot_to_qvel``, ``qvel_to_qdot``: maps
       between the layout's order and MuJoCo's.
@@ -490,9 +549,7 @@ class ForwardView(Protocol):
     contact_sensors: np.ndarray
     contact_geom_side: np.ndarray
 
-    def compiled_forces(self) -> Any: ...
-
-    def applied_forces(self, qpos: np.ndarray, qvel: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+    def forward_step(self) -> ForwardStep: ...
 
     def simulator(self) -> Any: ...
 
@@ -513,7 +570,9 @@ class GaitModel(Model):
     :class:`CasadiView`, capability ``"casadi"``) and, for forward
     simulation, ``forward_view(timestep=None)`` (a :class:`ForwardView`,
     capability ``"mujoco"``; another ``timestep`` (s) returns a private view,
-    the cached one is never modified).  Besides the layout's signals, the
+    the cached one is never modified) whose ``forward_step()`` (a
+    :class:`ForwardStep`, also :meth:`forward_step`) is the model's compiled
+    force step.  Besides the layout's signals, the
     model's ``signals()`` must provide ``q``, ``qdot``, ``a``, ``e``,
     ``a_torque``, ``e_torque``, ``F_muscle``, ``lMtilde``, ``tau``, ``com``
     and each side's contact signal.
@@ -543,6 +602,10 @@ class GaitModel(Model):
 
     def forward_view(self, *, timestep: float | None = None) -> ForwardView:
         raise NotImplementedError(f"model {self.plugin_name!r} has no forward view")
+
+    def forward_step(self) -> ForwardStep:
+        """The compiled forward step of the model's own forces (:class:`ForwardStep`), that of its forward view."""
+        return self.forward_view().forward_step()
 
     @property
     def weight(self) -> float:

@@ -218,6 +218,13 @@ class Gait2D(GaitModel):
             self.mujoco_view_ = MujocoView(self.parameters(), self.casadi_view())
         return self.mujoco_view_
 
+    def forward_step(self) -> Any:
+        """The compiled forward force step (:class:`~.forward.ForwardStep`: the CasADi view's
+        forces and activation dynamics as C), cached with the CasADi view; see :mod:`.forward`."""
+        from .forward import forward_step
+
+        return forward_step(self.casadi_view())
+
     def mjcf(self) -> str:
         """The MJCF XML text (builds nothing beyond the text)."""
         from .mjcf_view import build_mjcf
