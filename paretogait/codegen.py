@@ -8,16 +8,23 @@ likewise in ``out``), and the system C compiler (``$CC``, default ``gcc``;
 :data:`CFLAGS`, no fast-math, so that the results equal CasADi's own
 evaluation to round-off) builds a shared library.
 
-The library is cached in ``$PARETOGAIT_CACHE_DIR/codegen`` (default
-``$XDG_CACHE_HOME/paretogait/codegen``, ``~/.cache/paretogait/codegen``),
-keyed by the SHA-256 of the generated source, the compiler command and the
-CasADi version: a changed model parameter or equation changes the source and
-so the entry.  At most :data:`MAX_ENTRIES` entries are kept (least recently
-used removed first); :func:`clear_cache` empties the folder.  Each entry's metadata records the SHA-256 of its library; an
-entry whose library is missing, truncated or altered is rebuilt with a
+The library is cached in the project's one cache folder
+(:mod:`paretogait.diskcache`: ``$PARETOGAIT_CACHE_DIR`` or
+``$XDG_CACHE_HOME/paretogait``), sub-folder ``codegen``, keyed by the SHA-256
+of the generated source, the compiler command and the CasADi version: a
+changed model parameter or equation changes the source and so the entry.
+
+The same mechanism serves every compiled CasADi code of the project
+(:func:`generate_c`, :func:`compile_c`, :func:`publish`, :func:`open_entry`;
+the collocation solver's cached node derivatives use it with ``-O1`` and a
+background compile): an entry is ``<key>.so`` plus ``<key>.json`` (the
+SHA-256 of the library, written last) and any files the caller adds
+(``<key>.<suffix>``); an entry whose library is missing, truncated or
+altered is removed and rebuilt with :func:`paretogait.diskcache.warn_corrupt`'s
 one-line :class:`CacheWarning`, never trusted.  Writes are atomic (a
 temporary file renamed into place), so concurrent workers can share the
-folder.
+folder; the folder's size limit (``PARETOGAIT_CACHE_MAX_MB``, least recently
+used entries evicted) and ``paretogait cache info/clear`` cover these entries.
 
 A :class:`CompiledFunction` is called from Python with named inputs (a dict
 of outputs by name comes back) or, inside Numba-compiled code, through its
@@ -45,14 +52,23 @@ from typing import Any
 
 import numpy as np
 
+from paretogait import diskcache
+from paretogait.diskcache import CacheWarning
+
 __all__ = [
+    "CFLAGS",
     "CacheWarning",
     "CompiledFunction",
     "cache_dir",
     "call_flat",
     "call_ptr2",
     "clear_cache",
+    "compile_c",
     "compile_function",
+    "content_key",
+    "generate_c",
+    "open_entry",
+    "publish",
     "symbol_address",
 ]
 
@@ -62,23 +78,9 @@ __all__ = [
 CFLAGS = ("-O3", "-fno-math-errno", "-freciprocal-math", "-fPIC", "-shared")
 
 
-#: Entries kept in the cache folder; the least recently used beyond this are removed after a build.
-MAX_ENTRIES = 200
-
-
-class CacheWarning(UserWarning):
-    """A cache entry was unusable (missing, truncated or altered) and has been rebuilt."""
-
-
 def cache_dir() -> Path:
-    """The code-generation cache folder (created on first use)."""
-    env = os.environ.get("PARETOGAIT_CACHE_DIR")
-    if env:
-        root = Path(env)
-    else:
-        xdg = os.environ.get("XDG_CACHE_HOME")
-        root = (Path(xdg) if xdg else Path.home() / ".cache") / "paretogait"
-    return root / "codegen"
+    """The code-generation cache folder: ``codegen`` in :func:`paretogait.diskcache.cache_dir` (created on use)."""
+    return diskcache.cache_dir() / "codegen"
 
 
 @dataclass(frozen=True)
@@ -209,86 +211,156 @@ def _sha256(path: Path) -> str:
     return h.hexdigest()
 
 
-def _atomic_write(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
+# ---------------------------------------------------------------- the one cache mechanism
+def content_key(*parts: str) -> str:
+    """SHA-256 (hex) of ``parts`` (each followed by a NUL byte): the content address of an entry."""
+    h = hashlib.sha256()
+    for part in parts:
+        h.update(part.encode())
+        h.update(b"\0")
+    return h.hexdigest()
+
+
+def compiler() -> list[str]:
+    """The C compiler command (``$CC``, default ``gcc``), split into words."""
+    return shlex.split(os.environ.get("CC", "gcc")) or ["gcc"]
+
+
+def generate_c(functions: list[Any], c_name: str, folder: Path, *, casadi_real: str = "double") -> Path:
+    """CasADi's C for ``functions`` (one file ``<folder>/<c_name>.c``, no header); returns its path."""
+    import casadi as ca
+
+    gen = ca.CodeGenerator(f"{c_name}.c", {"casadi_real": casadi_real, "with_header": False})
+    for f in functions:
+        gen.add(f)
+    return Path(gen.generate(str(folder) + os.sep))
+
+
+def compile_c(c_file: Path, out: Path, cflags: tuple[str, ...] | list[str]) -> list[str]:
+    """Compile ``c_file`` into the shared library ``out`` with ``$CC`` and ``cflags``; returns the command.
+
+    Raises ``RuntimeError`` (one line) when there is no compiler or it fails.
+    """
+    cc = compiler()
+    if shutil.which(cc[0]) is None:
+        raise RuntimeError(f"no C compiler {cc[0]!r} found (set CC) to compile {Path(c_file).stem!r}")
+    cmd = [*cc, *cflags, str(c_file), "-o", str(out), "-lm"]
+    proc = subprocess.run(cmd, check=False, capture_output=True, text=True, stdin=subprocess.DEVNULL)
+    if proc.returncode != 0 or not Path(out).is_file():
+        msg = " ".join(proc.stderr.strip().split())[:2000]
+        raise RuntimeError(f"compiling {Path(c_file).stem!r} failed: {msg}")
+    return cmd
+
+
+def publish(folder: Path, key: str, library: Path, meta: dict[str, Any],
+            extra: dict[str, bytes] | None = None) -> Path:
+    """Move the built ``library`` to ``<folder>/<key>.so``, write ``extra`` files and ``<key>.json`` last.
+
+    ``<key>.json`` holds ``meta`` and the library's SHA-256 (what :func:`open_entry`
+    checks).  Every write is atomic; afterwards the cache folder's size limit is
+    enforced (least recently used entries evicted).  Returns the library's path.
+    """
+    folder = Path(folder)
+    lib = folder / f"{key}.so"
+    digest = _sha256(library)
+    os.replace(library, lib)
+    for suffix, data in (extra or {}).items():
+        diskcache.write_atomic(folder / f"{key}.{suffix}", data)
+    diskcache.write_atomic(folder / f"{key}.json",
+                           json.dumps({**meta, "key": key, "sha256": digest}, indent=1).encode())
+    root = diskcache.cache_dir()
+    if folder.resolve().is_relative_to(root.resolve()) if root.exists() else False:
+        diskcache.enforce_limit(root)
+    return lib
+
+
+def open_entry(folder: Path, key: str, *, need: tuple[str, ...] = ()) -> dict[str, Any] | None:
+    """The metadata of entry ``key`` when it is whole, else ``None``.
+
+    Absent: ``None`` silently.  Present but unusable (unreadable metadata, a
+    library missing or failing its checksum, a missing ``need`` file): one
+    :class:`CacheWarning`, the entry's files removed, ``None`` (the caller
+    rebuilds).  A usable entry is marked as recently used.
+    """
+    folder = Path(folder)
+    lib, meta_path = folder / f"{key}.so", folder / f"{key}.json"
+    if not lib.exists() and not meta_path.exists():
+        return None
+    problem = None
+    info: dict[str, Any] = {}
     try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        info = json.loads(meta_path.read_text())
+    except (OSError, ValueError):
+        problem = "no readable metadata"
+    if not isinstance(info, dict):
+        info, problem = {}, "no readable metadata"
+    if problem is None:
+        if not lib.exists():
+            problem = "no library"
+        elif info.get("key") != key or _sha256(lib) != info.get("sha256"):
+            problem = "truncated or altered: checksum mismatch"
+        else:
+            missing = [s for s in need if not (folder / f"{key}.{s}").is_file()]
+            if missing:
+                problem = f"missing {', '.join(missing)}"
+    if problem is not None:
+        diskcache.warn_corrupt(lib, problem)
+        diskcache.remove_entry(key, folder)
+        return None
+    for p in (meta_path, lib, *(folder / f"{key}.{s}" for s in need)):
+        diskcache.touch(p)
+    return info
 
 
-def compile_function(fn: Any, *, name: str | None = None, folder: Path | None = None) -> CompiledFunction:
+# ---------------------------------------------------------------- compiled functions
+def compile_function(fn: Any, *, name: str | None = None, folder: Path | None = None,
+                     cflags: tuple[str, ...] = CFLAGS) -> CompiledFunction:
     """Compile ``fn`` (a ``casadi.Function``) to a shared library, or load it from the cache.
 
     ``name``: the C name (default ``fn.name()``); ``folder``: the cache folder
-    (default :func:`cache_dir`).  Raises ``RuntimeError`` with the compiler's
-    message when compilation fails.
+    (default :func:`cache_dir`; a private temporary folder with
+    ``PARETOGAIT_CACHE=off``); ``cflags``: the compiler flags (default
+    :data:`CFLAGS`, part of the key).  Raises ``RuntimeError`` with the
+    compiler's message when compilation fails.
     """
     import casadi as ca
 
     name = name or fn.name()
     dense = _dense(fn, name)
     ins, outs = _slots(dense, "in"), _slots(dense, "out")
+    if folder is None and not diskcache.enabled():
+        folder = _private_folder()
     folder = _writable(Path(folder) if folder is not None else cache_dir())
-    cc = shlex.split(os.environ.get("CC", "gcc"))
-    with tempfile.TemporaryDirectory(dir=folder, prefix="gen.") as tmp:
-        gen = ca.CodeGenerator(f"{name}.c", {"casadi_real": "double", "with_header": False})
-        gen.add(dense)
-        src_path = Path(gen.generate(tmp + os.sep))
+    cc = compiler()
+    with tempfile.TemporaryDirectory(dir=folder, prefix=".gen.") as tmp:
+        src_path = generate_c([dense], name, Path(tmp))
         source = src_path.read_text()
-        key = hashlib.sha256(
-            "\n".join([source, " ".join(cc + list(CFLAGS)), ca.__version__, "flat-v1"]).encode()
-        ).hexdigest()
-        symbol = f"pg_flat_{name}_{key[:12]}"
-        lib = folder / f"{name}_{key[:24]}.so"
-        meta = lib.with_suffix(".json")
-        problem = _check_entry(lib, meta)
-        if problem is None:
-            os.utime(meta)  # recently used (pruning keeps it)
-            return CompiledFunction(name, lib, symbol, ins, outs)
-        if problem != "absent":
-            warnings.warn(f"code-generation cache entry {lib.name} {problem}; rebuilding it", CacheWarning,
-                          stacklevel=2)
+        digest = content_key(source, " ".join(cc + list(cflags)), ca.__version__, "flat-v1")
+        symbol = f"pg_flat_{name}_{digest[:12]}"
+        key = f"{name}_{digest[:24]}"
+        if open_entry(folder, key) is not None:
+            return CompiledFunction(name, folder / f"{key}.so", symbol, ins, outs)
         src_path.write_text(source + _wrapper(name, symbol, dense, ins, outs))
         built = Path(tmp) / "lib.so"
-        cmd = [*cc, *CFLAGS, str(src_path), "-o", str(built), "-lm"]
-        if shutil.which(cc[0]) is None:
-            raise RuntimeError(f"no C compiler {cc[0]!r} found (set CC) to compile the CasADi function {name!r}")
-        proc = subprocess.run(cmd, check=False, capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise RuntimeError(f"compiling the CasADi function {name!r} failed: {proc.stderr.strip()[:2000]}")
-        os.replace(built, lib)
-        _atomic_write(meta, json.dumps({"sha256": _sha256(lib), "function": name, "symbol": symbol,
-                                        "casadi": ca.__version__, "command": cmd[:len(cc) + len(CFLAGS)]},
-                                       indent=1).encode())
-    _prune(folder, MAX_ENTRIES)
+        try:
+            cmd = compile_c(src_path, built, cflags)
+        except RuntimeError as exc:
+            raise RuntimeError(str(exc).replace(f"{name!r}", f"the CasADi function {name!r}", 1)) from None
+        lib = publish(folder, key, built, {"function": name, "symbol": symbol, "casadi": ca.__version__,
+                                           "command": cmd[: len(cc) + len(cflags)]})
     return CompiledFunction(name, lib, symbol, ins, outs)
-
-
-def _prune(folder: Path, keep: int) -> None:
-    """Remove the least recently used entries beyond ``keep`` (a loaded library stays mapped on POSIX)."""
-    metas = sorted(folder.glob("*.json"), key=lambda p: p.stat().st_mtime, reverse=True)
-    for meta in metas[keep:]:
-        for p in (meta.with_suffix(".so"), meta):
-            p.unlink(missing_ok=True)
 
 
 def clear_cache(folder: Path | None = None) -> int:
     """Remove every entry of the code-generation cache; returns how many were removed."""
     folder = Path(folder) if folder is not None else cache_dir()
-    if not folder.exists():
-        return 0
-    n = 0
-    for meta in folder.glob("*.json"):
-        meta.with_suffix(".so").unlink(missing_ok=True)
-        meta.unlink(missing_ok=True)
-        n += 1
-    for lib in folder.glob("*.so"):  # a library whose metadata was lost
-        lib.unlink(missing_ok=True)
+    n = len([k for k, files in diskcache.entries(folder).items() if any(f.suffix == ".so" for f in files)])
+    diskcache.clear(folder)
     return n
+
+
+def _private_folder() -> Path:
+    return Path(tempfile.gettempdir()) / f"paretogait-codegen-{os.getuid() if hasattr(os, 'getuid') else 'user'}"
 
 
 def _writable(folder: Path) -> Path:
@@ -299,25 +371,10 @@ def _writable(folder: Path) -> Path:
             return folder
     except OSError:
         pass
-    alt = Path(tempfile.gettempdir()) / f"paretogait-codegen-{os.getuid() if hasattr(os, 'getuid') else 'user'}"
+    alt = _private_folder()
     warnings.warn(f"code-generation cache folder {folder} is not writable; using {alt}", CacheWarning, stacklevel=3)
     alt.mkdir(mode=0o700, parents=True, exist_ok=True)
     return alt
-
-
-def _check_entry(lib: Path, meta: Path) -> str | None:
-    """``None`` when the entry is usable, else what is wrong with it (``"absent"`` when it does not exist)."""
-    if not lib.exists() and not meta.exists():
-        return "absent"
-    try:
-        info = json.loads(meta.read_text())
-    except (OSError, ValueError):
-        return "has no readable metadata"
-    if not lib.exists():
-        return "has no library"
-    if _sha256(lib) != info.get("sha256"):
-        return "is truncated or altered (checksum mismatch)"
-    return None
 
 
 # ---------------------------------------------------------------- calls from compiled code

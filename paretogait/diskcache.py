@@ -21,10 +21,14 @@ import time
 import warnings
 from pathlib import Path
 
-__all__ = ["cache_dir", "clear", "enabled", "enforce_limit", "entries", "max_bytes", "remove_entry",
+__all__ = ["CacheWarning", "cache_dir", "clear", "enabled", "enforce_limit", "entries", "max_bytes", "remove_entry",
            "touch", "warn_corrupt", "write_atomic"]
 
 DEFAULT_MAX_MB = 1024.0
+
+
+class CacheWarning(UserWarning):
+    """A cache entry was unusable (missing, truncated, altered) and is rebuilt, or the folder is unusable."""
 
 
 def enabled() -> bool:
@@ -127,7 +131,8 @@ def write_atomic(path: Path, data: bytes) -> None:
 
 def warn_corrupt(path: Path, reason: str) -> None:
     """The one-line warning for an entry that is rebuilt instead of trusted."""
-    warnings.warn(f"paretogait cache: ignoring {path.name} ({reason}); rebuilding it", stacklevel=3)
+    warnings.warn(f"paretogait cache: ignoring {path.name} ({reason}); rebuilding it", CacheWarning,
+                  stacklevel=3)
 
 
 def is_stale_lock(path: Path, max_age_s: float = 900.0) -> bool:

@@ -67,7 +67,7 @@ def test_a_truncated_entry_is_rebuilt_with_a_one_line_warning(tmp_path):
     cut = path.with_name("cut.tmp")  # a new file renamed over it: the loaded library stays mapped intact
     cut.write_bytes(data[: len(data) // 3])
     cut.replace(path)
-    with pytest.warns(CacheWarning, match=r"^code-generation cache entry tiny_\w+\.so is truncated or altered") as rec:
+    with pytest.warns(CacheWarning, match=r"^paretogait cache: ignoring tiny_\w+\.so \(truncated or altered") as rec:
         again = compile_function(tiny(), folder=tmp_path)
     assert len(rec) == 1 and "\n" not in str(rec[0].message)
     assert again.path == path and path.read_bytes() == data
@@ -97,19 +97,29 @@ def test_cache_folder_follows_the_environment(tmp_path, monkeypatch):
     assert codegen.cache_dir() == tmp_path / "own" / "codegen"
 
 
-def test_least_recently_used_entries_are_pruned_and_the_cache_can_be_cleared(tmp_path, monkeypatch):
-    monkeypatch.setattr(codegen, "MAX_ENTRIES", 2)
-    a = compile_function(tiny(1.0), folder=tmp_path)
-    b = compile_function(tiny(2.0), folder=tmp_path)
+def test_the_cache_size_limit_evicts_least_recently_used_entries_and_the_cache_can_be_cleared(tmp_path, monkeypatch):
+    """Entries live in the one cache folder (paretogait.diskcache): its size limit and clear cover them."""
+    from paretogait import diskcache
+
+    monkeypatch.setenv("PARETOGAIT_CACHE_DIR", str(tmp_path))
+    monkeypatch.setenv("PARETOGAIT_CACHE", "on")
+    a = compile_function(tiny(1.0))
+    b = compile_function(tiny(2.0))
+    assert a.path.parent == tmp_path / "codegen" and b.path.parent == a.path.parent
     now = time.time()
-    os.utime(a.path.with_suffix(".json"), (now - 100, now - 100))
-    os.utime(b.path.with_suffix(".json"), (now - 50, now - 50))
-    compile_function(tiny(1.0), folder=tmp_path)  # loaded: becomes the most recent
-    c = compile_function(tiny(3.0), folder=tmp_path)  # a third entry: the least recent (scale 2) goes
-    libs = sorted(p.name for p in tmp_path.glob("tiny_*.so"))
-    assert len(libs) == 2 and a.path.name in libs and c.path.name in libs
-    assert codegen.clear_cache(tmp_path) == 2
-    assert not list(tmp_path.glob("tiny_*"))
+    for p in a.path.parent.glob(a.path.stem + ".*"):
+        os.utime(p, (now - 100, now - 100))
+    for p in b.path.parent.glob(b.path.stem + ".*"):
+        os.utime(p, (now - 50, now - 50))
+    compile_function(tiny(1.0))  # loaded: becomes the most recent
+    size = sum(f.stat().st_size for f in diskcache.entries(tmp_path)[a.path.stem])
+    monkeypatch.setenv("PARETOGAIT_CACHE_MAX_MB", str(2.5 * size / 2**20))
+    c = compile_function(tiny(3.0))  # a third entry: over the limit, the least recent (scale 2) goes
+    libs = sorted(p.name for p in (tmp_path / "codegen").glob("tiny_*.so"))
+    assert libs == sorted([a.path.name, c.path.name])
+    assert sorted(diskcache.entries(tmp_path)) == sorted([a.path.stem, c.path.stem])
+    assert codegen.clear_cache() == 2
+    assert not list((tmp_path / "codegen").glob("tiny_*"))
 
 
 def test_an_unwritable_cache_folder_falls_back_with_a_warning(tmp_path, monkeypatch):

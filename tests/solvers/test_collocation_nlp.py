@@ -113,7 +113,7 @@ def test_a_second_process_loads_the_compiled_entry(cache_dir) -> None:
     assert nlp.sources["toyblock"] == "built"
     key = nlp.keys["toyblock"]
     files = sorted(p.name for p in (cache_dir / "collocation").iterdir() if p.is_file())
-    assert files == [f"{key}.npz", f"{key}.so"]
+    assert files == [f"{key}.json", f"{key}.npz", f"{key}.so"]
     out = _in_subprocess('''
         import numpy as np
         nlp = toy()
@@ -141,7 +141,7 @@ def test_a_changed_block_gets_its_own_entry(cache_dir) -> None:
 
 
 @needs_cc
-@pytest.mark.parametrize("suffix", ["so", "npz"])
+@pytest.mark.parametrize("suffix", ["so", "npz", "json"])
 def test_a_truncated_entry_is_rebuilt_with_a_warning(cache_dir, suffix) -> None:
     nlp = _toy()
     good = _values(nlp.functions())
@@ -174,7 +174,7 @@ def test_cache_cli_info_and_clear(cache_dir) -> None:
     res = runner.invoke(app, ["cache", "info"])
     assert res.exit_code == 0 and "entries  1" in res.output and str(cache_dir) in res.output
     res = runner.invoke(app, ["cache", "clear"])
-    assert res.exit_code == 0 and "removed 2 files" in res.output
+    assert res.exit_code == 0 and "removed 3 files" in res.output
     assert not any(p.is_file() for p in cache_dir.rglob("*"))
     again = _toy()
     again.functions()
