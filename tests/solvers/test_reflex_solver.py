@@ -7,18 +7,23 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-
-from paretogait.errors import InputError
-from paretogait.interfaces import Normalization, Problem
 from paretogait_plugins.models.gait2d import Gait2D
 from paretogait_plugins.objectives.metabolic_rate import MetabolicRate
 from paretogait_plugins.objectives.torque_effort import TorqueEffort
 from paretogait_plugins.scalarizations.weighted_sum import WeightedSum
-from paretogait_plugins.solvers.reflex import ReflexSolver, default_initial_state, load_design, save_design
+from paretogait_plugins.solvers.reflex import (
+    ReflexSolver,
+    default_initial_state,
+    load_design,
+    save_design,
+)
 from paretogait_plugins.solvers.reflex.design import ReflexDesign
 from paretogait_plugins.solvers.reflex.fitness import Evaluator, FitnessSettings
 from paretogait_plugins.solvers.reflex.optimize import optimize, walking_criterion
 from paretogait_plugins.solvers.reflex.parameters import ParameterBoundsError
+
+from paretogait.errors import InputError
+from paretogait.interfaces import Normalization, Problem
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +76,7 @@ def test_fitness_penalises_a_fall_by_the_time_lost(problem):
 
 def _run(problem, tmp_path=None, **kw):
     s = FitnessSettings(speed=1.3, duration=0.3)
-    args = dict(popsize=4, max_generations=2, seed=7, workers=1)
+    args = {"popsize": 4, "max_generations": 2, "seed": 7, "workers": 1}
     args.update(kw)
     return optimize(problem, W, s, **args)
 

@@ -39,7 +39,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .casadi_view import CasadiView
     from .parameters import Parameters
 
-__all__ = ["build_mjcf", "MujocoView", "Simulator"]
+__all__ = ["MujocoView", "Simulator", "build_mjcf"]
 
 #: Lateral offsets (MuJoCo y, m) of the legs and arms: visual only, they do
 #: not change planar dynamics (every hinge axis is along y).

@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["FitnessSettings", "Evaluator", "CandidateScore"]
+__all__ = ["CandidateScore", "Evaluator", "FitnessSettings"]
 
 
 @dataclass(frozen=True)

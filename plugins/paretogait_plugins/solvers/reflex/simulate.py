@@ -36,14 +36,15 @@ excitations applied over ``[t_k, t_k+1)``.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
 from .controller import ReflexController
 
-__all__ = ["SimulationResult", "ReflexSimulation", "simulate", "default_initial_state"]
+__all__ = ["ReflexSimulation", "SimulationResult", "default_initial_state", "simulate"]
 
 STATUSES = (
     "completed",
@@ -132,7 +133,7 @@ class _Buffers:
         self.GRF = np.zeros((n, 2, 2))
         self.ST = np.zeros((n, 2), dtype=np.int64)
 
-    def result(self, rs: "ReflexSimulation", steps: int, dt: float, status: str, message: str) -> SimulationResult:
+    def result(self, rs: ReflexSimulation, steps: int, dt: float, status: str, message: str) -> SimulationResult:
         i_tx = rs.i_forward
         Qs = self.Q[:steps]
         distance = float(Qs[-1, i_tx] - Qs[0, i_tx]) if steps else 0.0
@@ -276,7 +277,7 @@ class ReflexSimulation:
     ) -> SimulationResult:
         """Run ``controller`` from ``initial_state`` for ``duration`` s; never raises (see the module doc)."""
         dt = self.timestep
-        n = int(round(duration / dt))
+        n = round(duration / dt)
         out = _Buffers(n, self.nq, self.nm, len(self.torque_names))
         loop = self._loop_compiled
         status, message = "completed", ""
@@ -288,7 +289,7 @@ class ReflexSimulation:
                                        self.warning_counts().copy())
             except FloatingPointError as exc:
                 status, message, out.steps = "numerical_nan", str(exc), 0
-            except Exception as exc:  # never raise from the simulation loop
+            except Exception as exc:  # noqa: BLE001 - never raise from the simulation loop
                 status, message = "error", f"{type(exc).__name__}: {exc}"
         return out.result(self, out.steps, dt, status, message)
 
