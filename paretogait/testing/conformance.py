@@ -29,6 +29,7 @@ from paretogait import registry
 from paretogait.errors import InputError
 from paretogait.interfaces import (
     FAMILIES,
+    ForwardStep,
     ForwardView,
     GaitModel,
     Metric,
@@ -43,6 +44,7 @@ from paretogait.interfaces import (
     SignalInfo,
     Solver,
     check_casadi_view,
+    check_forward_step,
 )
 from paretogait.records import Trajectory
 
@@ -68,7 +70,7 @@ def check_contract(model: GaitModel, *, seed: int = 0, rtol: float = 1e-9) -> No
     The layout's invariants; its signals (sizes, contact channels); the mirror map a
     signed-permutation involution; the CasADi view's named Functions; and, with the
     ``mujoco`` capability, the forward view: its address maps, its coordinate maps
-    round-trip, and its compiled forces equal the CasADi view's at random states
+    round-trip, and its compiled forward step (forces, fibre lengths, activation rate) equals the CasADi view at random states
     (relative ``rtol``).
     """
     lay = model.layout()
@@ -106,27 +108,32 @@ def check_contract(model: GaitModel, *, seed: int = 0, rtol: float = 1e-9) -> No
     assert np.asarray(fv.contact_sensors).shape == (len(lay.sides),)
     assert np.asarray(fv.contact_geom_side).shape == (fv.model.ngeom,)
     fns = view.functions
-    compiled = fv.compiled_forces()
+    step = fv.forward_step()
+    assert isinstance(step, ForwardStep)
+    check_forward_step(step)
+    assert model.forward_step() is step, "the model's forward step is its forward view's"
     rng = np.random.default_rng(seed)
     lo, hi = lay.bounds()
     for _ in range(5):
         q = rng.uniform(np.maximum(lo, -0.5), np.minimum(hi, 0.5))
         qd = rng.uniform(-2.0, 2.0, lay.nq)
         a = rng.uniform(0.01, 1.0, lay.nm)
+        e = rng.uniform(0.0, 1.0, lay.nm)
         np.testing.assert_allclose(fv.qpos_to_q(fv.q_to_qpos(q)), q, rtol=0, atol=0)
         np.testing.assert_allclose(fv.qvel_to_qdot(fv.qdot_to_qvel(qd)), qd, rtol=0, atol=0)
         tau = np.asarray(fns["joint_torques"](q=q, qdot=qd, a=a, a_torque=np.zeros(lay.na))["tau"]).ravel()
         mf = fns["muscle_forces"](q=q, qdot=qd, a=a)
         F, lM = np.asarray(mf["F"]).ravel(), np.asarray(mf["lMtilde"]).ravel()
-        tau_c, F_c, lM_c = (np.asarray(v).ravel() for v in compiled.forward_forces(q, qd, a))
+        adot = np.asarray(fns["activation_dynamics"](e=e, a=a)["adot"]).ravel()
+        got = step.forces(q=q, qdot=qd, a=a)
         scale = max(1.0, float(np.abs(tau).max()))
-        np.testing.assert_allclose(tau_c, tau, rtol=rtol, atol=rtol * scale, err_msg="compiled tau_applied")
-        np.testing.assert_allclose(F_c, F, rtol=rtol, atol=rtol * max(1.0, float(np.abs(F).max())),
-                                   err_msg="compiled F")
-        np.testing.assert_allclose(lM_c, lM, rtol=rtol, atol=rtol, err_msg="compiled lMtilde")
-        qfrc, F_a = fv.applied_forces(fv.q_to_qpos(q), fv.qdot_to_qvel(qd), a)
-        np.testing.assert_allclose(F_a, F, rtol=rtol, atol=rtol * max(1.0, float(np.abs(F).max())))
-        np.testing.assert_allclose(fv.qvel_to_qdot(qfrc), tau, rtol=rtol, atol=rtol * scale)
+        np.testing.assert_allclose(got["tau_applied"], tau, rtol=rtol, atol=rtol * scale,
+                                   err_msg="forward step tau_applied")
+        np.testing.assert_allclose(got["F"], F, rtol=rtol, atol=rtol * max(1.0, float(np.abs(F).max())),
+                                   err_msg="forward step F")
+        np.testing.assert_allclose(got["lMtilde"], lM, rtol=rtol, atol=rtol, err_msg="forward step lMtilde")
+        np.testing.assert_allclose(step.activation(e=e, a=a)["adot"], adot, rtol=rtol,
+                                   atol=rtol * max(1.0, float(np.abs(adot).max())), err_msg="forward step adot")
 
 
 class PluginContract:

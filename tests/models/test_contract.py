@@ -27,10 +27,6 @@ from paretogait.testing.conformance import check_contract
 PREFIX = "zz_"
 SOLVER_DIR = Path(solvers_pkg.__file__).parent
 SOLVER_MODULES = sorted(p for p in SOLVER_DIR.rglob("*.py"))
-#: Modules the `forward` helper of issue 11 rewrites (generated muscle physics, one
-#: controller): they still import gait2d's hand-written compiled forces.  Strict xfail:
-#: when the import goes, the test passes and this entry must be removed.
-PENDING = {"reflex/kernel.py", "reflex/record.py"}
 
 
 def _gait2d_names() -> set[str]:
@@ -84,8 +80,7 @@ def test_renamed_variant_only_renames() -> None:
 
 @pytest.mark.parametrize(
     "path",
-    [pytest.param(p, marks=pytest.mark.xfail(strict=True, reason="forward helper's module"))
-     if p.relative_to(SOLVER_DIR).as_posix() in PENDING else p for p in SOLVER_MODULES],
+    SOLVER_MODULES,
     ids=[p.relative_to(SOLVER_DIR).as_posix() for p in SOLVER_MODULES],
 )
 def test_solver_module_knows_no_model(path: Path) -> None:

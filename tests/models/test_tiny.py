@@ -50,15 +50,17 @@ def test_tiny_is_a_different_model(tiny) -> None:
 
 
 def test_tiny_runs_through_the_reflex_simulation(tiny) -> None:
-    from paretogait_plugins.solvers.reflex.simulate import ReflexSimulation, simulate
+    from paretogait_plugins.solvers.reflex.simulate import simulate
 
     res, status = simulate(tiny, duration=1.0, timestep=0.002)
     assert res.time_reached > 0.2 and status in ("completed", "fall_trunk_angle", "fall_pelvis_height")
     assert res.q.shape[1] == 10 and np.all(np.isfinite(res.q))
-    # the readable engine agrees with the compiled one on this model too
-    py, _ = simulate(tiny, duration=0.2, timestep=0.002,
-                     simulation=ReflexSimulation(tiny, timestep=0.002, engine="python"))
-    np.testing.assert_allclose(py.q, res.q[: len(py.q)], rtol=0, atol=1e-8)
+    # the loop's forces and activations are this model's CasADi view's (its forward step)
+    fns, n = tiny.casadi_view().functions, len(res.time)
+    F = np.asarray(fns["muscle_forces"].map(n)(q=res.q.T, qdot=res.qdot.T, a=res.a.T)["F"]).T
+    np.testing.assert_allclose(res.F, F, rtol=1e-9, atol=1e-9 * np.abs(F).max())
+    adot = np.asarray(fns["activation_dynamics"].map(n - 1)(e=res.e[:-1].T, a=res.a[:-1].T)["adot"]).T
+    np.testing.assert_allclose(res.a[1:], res.a[:-1] + 0.002 * adot, rtol=0, atol=1e-12)
 
 
 def test_tiny_runs_through_the_reflex_solver(tiny) -> None:

@@ -7,18 +7,23 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-
-from paretogait.errors import InputError
-from paretogait.interfaces import Normalization, Problem
 from paretogait_plugins.models.gait2d import Gait2D
 from paretogait_plugins.objectives.metabolic_rate import MetabolicRate
 from paretogait_plugins.objectives.torque_effort import TorqueEffort
 from paretogait_plugins.scalarizations.weighted_sum import WeightedSum
-from paretogait_plugins.solvers.reflex import ReflexSolver, default_initial_state, load_design, save_design
+from paretogait_plugins.solvers.reflex import (
+    ReflexSolver,
+    default_initial_state,
+    load_design,
+    save_design,
+)
 from paretogait_plugins.solvers.reflex.design import ReflexDesign
 from paretogait_plugins.solvers.reflex.fitness import Evaluator, FitnessSettings
 from paretogait_plugins.solvers.reflex.optimize import optimize, walking_criterion
 from paretogait_plugins.solvers.reflex.parameters import ParameterBoundsError
+
+from paretogait.errors import InputError
+from paretogait.interfaces import Normalization, Problem
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +76,7 @@ def test_fitness_penalises_a_fall_by_the_time_lost(problem):
 
 def _run(problem, tmp_path=None, **kw):
     s = FitnessSettings(speed=1.3, duration=0.3)
-    args = dict(popsize=4, max_generations=2, seed=7, workers=1)
+    args = {"popsize": 4, "max_generations": 2, "seed": 7, "workers": 1}
     args.update(kw)
     return optimize(problem, W, s, **args)
 
@@ -187,14 +192,14 @@ def test_bad_settings_are_named(kw, match):
 
 
 def test_fast_signals_equal_the_casadi_signals(problem):
-    """The CMA-ES loop's compiled path to edot, lMtilde, vM... equals the CasADi view's signals."""
-    from paretogait_plugins.solvers.reflex.record import FAST_SIGNALS, FastSignals, _signals, signals_function
+    """The CMA-ES loop's compiled path to edot, lMtilde, vM, com... equals the CasADi view's signals."""
+    from paretogait_plugins.solvers.reflex.record import FastSignals, _signals, signals_function
 
     s = FitnessSettings(speed=1.3, duration=0.6)
     d = ReflexDesign(problem.model, timestep=s.timestep)
     res = Evaluator(problem, s, d).simulate(d.space.default)
     keep = np.arange(0, len(res.time), 3)
-    names = tuple(sorted(FAST_SIGNALS))
+    names = tuple(sorted(problem.model.signals()))  # every signal: recorded ones copied, the rest compiled
     fast = _signals(problem.model, res, keep, FastSignals(problem.model, names))
     slow = _signals(problem.model, res, keep, signals_function(problem.model, names))
     assert set(fast) == set(slow) == set(names)
