@@ -22,14 +22,14 @@ from typing import TYPE_CHECKING, Any
 __version__ = "0.1.0"
 
 __all__ = [
-    "__version__",
+    "ParetogaitError",
     "Study",
     "StudySummary",
+    "__version__",
     "load_study_file",
-    "parse_study",
     "open_study",
+    "parse_study",
     "registry",
-    "ParetogaitError",
 ]
 
 from paretogait import registry

@@ -14,7 +14,7 @@ from collections import OrderedDict
 from collections.abc import Callable, Hashable
 from typing import Any, TypeVar
 
-__all__ = ["worker_cache", "clear_worker_cache"]
+__all__ = ["clear_worker_cache", "worker_cache"]
 
 T = TypeVar("T")
 _CACHE: OrderedDict[Hashable, Any] = OrderedDict()

@@ -993,7 +993,7 @@ class Search(Plugin):
         self.n_told_ += len(W)
         self._tell(W, fitness, failed_mask)
 
-    def _tell(self, W: np.ndarray, fitness: np.ndarray,  # noqa: B027 - optional hook
+    def _tell(self, W: np.ndarray, fitness: np.ndarray,
               failed: np.ndarray) -> None:
         """Update the search state with the fitness of the asked weights (optional)."""
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["project_root", "data_dir", "models_dir", "shared_data_dir"]
+__all__ = ["data_dir", "models_dir", "project_root", "shared_data_dir"]
 
 
 def project_root() -> Path:

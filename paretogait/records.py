@@ -12,7 +12,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-__all__ = ["Trajectory", "SolveResult", "Evaluation", "STATES"]
+__all__ = ["STATES", "Evaluation", "SolveResult", "Trajectory"]
 
 #: Evaluation states, as stored.
 STATES = ("COMPLETE", "FAIL")

@@ -78,6 +78,7 @@ import os
 import re
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
+from itertools import pairwise
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
@@ -89,14 +90,14 @@ if TYPE_CHECKING:  # pragma: no cover
     from paretogait.interfaces import Model
 
 __all__ = [
+    "GRAVITY",
     "KNOWN_QUANTITIES",
     "TIDY_COLUMNS",
-    "GRAVITY",
-    "ReferenceCurve",
-    "Reference",
     "ModelCurve",
-    "load_reference",
+    "Reference",
+    "ReferenceCurve",
     "known_unit",
+    "load_reference",
     "model_curves",
 ]
 
@@ -590,7 +591,7 @@ def _read_tidy_csv(
 def _tidy_curve(path: Path, q: str, unit: str,
                 rows: list[tuple[int, float, float, float]]) -> ReferenceCurve:
     rows = sorted(rows, key=lambda r: r[1])
-    for (la, pa, _, _), (lb, pb, _, _) in zip(rows, rows[1:]):
+    for (la, pa, _, _), (lb, pb, _, _) in pairwise(rows):
         if pa == pb:
             raise ReferenceError_(
                 f"reference {path}: quantity {q!r} has duplicate rows at {pa:g} % "

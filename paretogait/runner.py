@@ -297,7 +297,7 @@ def run_task(task: Task) -> TaskResult:
                         for fig, value in figs.items():
                             figures[report_key(label, q, fig)] = value
                 result.info = figures
-            except Exception as exc:  # stored as a failed evaluation, with the reason
+            except Exception as exc:  # noqa: BLE001 - stored as a failed evaluation, with the reason
                 result = SolveResult(
                     state="FAIL", F=result.F, status="metric_error",
                     message=f"deviation metric failed: {type(exc).__name__}: {exc}",
@@ -573,7 +573,7 @@ class Study:
         try:
             tr: TaskResult = fut.result()
             return Evaluation(eval_id, w, tr.result, tr.deviations, role, tr.worker, seed)
-        except Exception as exc:  # the worker died or the task could not be sent
+        except Exception as exc:  # noqa: BLE001 - the worker died or the task could not be sent
             res = SolveResult.failed(f"evaluation could not run: {type(exc).__name__}: {exc}",
                                      status="worker_error")
             return Evaluation(eval_id, w, res, np.full(len(self.built.metrics), np.nan), role,

@@ -154,8 +154,8 @@ def test_literal_field_lists_allowed_values(extra: str, expected: str) -> None:
          "kind, utopia, nadir, anchors_from, cache"),
         ('[reference]\npath = "r.csv"\nfoo = 1\n', "reference.foo", "", "path, metrics, penalty"),
         ("[foo]\nx = 1\n", "foo", "",
-         "study, model, objectives, scalarization, solver, search, reference, normalization, "
-         "executor, storage"),
+         ("study, model, objectives, scalarization, solver, search, reference, normalization, "
+          "executor, storage")),
     ],
 )
 def test_unknown_key_names_path_and_allowed_keys(extra: str, path: str, hint: str,

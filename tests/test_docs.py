@@ -52,7 +52,7 @@ def _read(name: str) -> str:
 
 
 def _blocks(text: str, lang: str) -> list[str]:
-    return re.findall(rf"^```{lang}\n(.*?)^```", text, flags=re.S | re.M)
+    return re.findall(rf"^```{lang}\n(.*?)^```", text, flags=re.DOTALL | re.MULTILINE)
 
 
 def _section(text: str, heading: str) -> str:
@@ -336,11 +336,11 @@ def test_h5py_snippet_reads_a_fresh_quickstart_study(quickstart_h5: Path) -> Non
     assert len(snippets) == 1
     code = snippets[0]
     assert code.count(SNIPPET_PLACEHOLDER) == 1, "the snippet's path placeholder"
-    assert not re.search(r"^\s*(from|import)\s+paretogait", code, flags=re.M), "needs paretogait"
+    assert not re.search(r"^\s*(from|import)\s+paretogait", code, flags=re.MULTILINE), "needs paretogait"
     code = code.replace(SNIPPET_PLACEHOLDER, repr(str(quickstart_h5)))
     ns: dict[str, Any] = {"__name__": "snippet"}
     with contextlib.redirect_stdout(io.StringIO()) as printed:
-        exec(compile(code, "docs/storage.md", "exec"), ns)
+        exec(compile(code, "docs/storage.md", "exec"), ns)  # noqa: S102 - runs the documented snippet
     assert printed.getvalue().strip()
     with StudyStore.open(quickstart_h5, "r") as store:
         cols = store.read_columns()

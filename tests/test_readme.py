@@ -10,7 +10,7 @@ from paretogait import paths
 def _quick_start_commands() -> list[str]:
     text = (paths.project_root() / "README.md").read_text(encoding="utf-8")
     section = text.split("## Quick start", 1)[1].split("\n## ", 1)[0]
-    return [b.strip() for b in re.findall(r"```bash\n(.*?)```", section, flags=re.S)]
+    return [b.strip() for b in re.findall(r"```bash\n(.*?)```", section, flags=re.DOTALL)]
 
 
 def test_quick_start_has_two_one_line_commands() -> None:

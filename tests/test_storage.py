@@ -257,9 +257,8 @@ def test_normalization_round_trip(tmp_path: Path) -> None:
 def test_append_read_only_is_refused(tmp_path: Path) -> None:
     path = tmp_path / "s.h5"
     evs = fill(path)
-    with StudyStore.open(path, "r") as store:
-        with pytest.raises(StoreError, match="read-only"):
-            store.append(evs[0])
+    with StudyStore.open(path, "r") as store, pytest.raises(StoreError, match="read-only"):
+        store.append(evs[0])
     assert open_study(path).n == len(evs)
 
 

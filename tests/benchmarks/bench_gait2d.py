@@ -23,7 +23,6 @@ def _per_call(f, n: int) -> float:
 def main() -> None:
     import casadi as ca
     import mujoco
-
     from paretogait_plugins.models.gait2d import Gait2D
 
     model = Gait2D()

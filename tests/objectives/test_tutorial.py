@@ -65,7 +65,7 @@ def test_tutorial_runs_and_prints_what_it_says(sandbox: Path) -> None:
                 continue
             out = io.StringIO()
             with contextlib.redirect_stdout(out):
-                exec(compile(code, f"{TUTORIAL.name}[block {i}]", "exec"), namespace)
+                exec(compile(code, f"{TUTORIAL.name}[block {i}]", "exec"), namespace)  # noqa: S102 - runs the tutorial
             if i + 1 < len(items) and items[i + 1][0] == "text":
                 assert out.getvalue() == items[i + 1][1], f"block {i} printed {out.getvalue()!r}"
                 checked_outputs += 1

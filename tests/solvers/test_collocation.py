@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from paretogait_plugins.solvers.collocation.consistency import resimulate
 
 from paretogait import registry
 from paretogait.errors import InputError, ParetogaitError
 from paretogait.interfaces import Normalization, Problem
-from paretogait_plugins.solvers.collocation.consistency import resimulate
 
 pytestmark = pytest.mark.slow
 
@@ -29,7 +29,6 @@ def _problem(objectives: list[str], scal: str = "weighted_sum", reference=None) 
 @pytest.fixture(scope="module")
 def falisse():
     from paretogait.reference import load_reference
-
     from paretogait.testing import shared_data_or_skip
 
     return load_reference(shared_data_or_skip() / "falisse2019" / "tidy_falisse2019.csv")
@@ -49,7 +48,7 @@ def solved(falisse):
 
 
 def test_coarse_walk_converges_with_a_full_record(solved) -> None:
-    solver, problem, res = solved
+    _solver, _problem, res = solved
     assert res.state == "COMPLETE", res.message
     assert res.status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
     traj = res.trajectory

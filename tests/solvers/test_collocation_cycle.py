@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from paretogait_plugins.models.gait2d import Gait2D
 from paretogait_plugins.solvers.collocation.cycle import (
     full_cycle,

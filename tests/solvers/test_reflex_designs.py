@@ -11,14 +11,13 @@ speed curriculum (2.85, 3.0 and 3.2 m/s; a leaning, stiff-legged gait that locks
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
+from paretogait_plugins.solvers.reflex.fitness import Evaluator
+from paretogait_plugins.solvers.reflex.record import gait_figures
 
 from paretogait import load_study_file, paths
 from paretogait.runner import build_study
-from paretogait_plugins.solvers.reflex.fitness import Evaluator
-from paretogait_plugins.solvers.reflex.record import gait_figures
 
 ROOT = paths.project_root()
 #: design regressions: 10 s simulations of every stored design (a few seconds in all, more under load)

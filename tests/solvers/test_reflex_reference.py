@@ -8,22 +8,27 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-
-from paretogait import paths
-from paretogait.errors import InputError
-from paretogait.interfaces import Normalization, Problem
 from paretogait_plugins.objectives.metabolic_rate import MetabolicRate
 from paretogait_plugins.objectives.torque_effort import TorqueEffort
 from paretogait_plugins.scalarizations.weighted_sum import WeightedSum
 from paretogait_plugins.solvers.reflex.design import ReflexDesign
-from paretogait_plugins.solvers.reflex.fitness import TRACK_CAP, Evaluator, FitnessSettings, tracking_error
+from paretogait_plugins.solvers.reflex.fitness import (
+    TRACK_CAP,
+    Evaluator,
+    FitnessSettings,
+    tracking_error,
+)
 from paretogait_plugins.solvers.reflex.reference import (
-    tracked,
     load_reference,
     reference_from_trajectory,
     save_reference,
+    tracked,
 )
 from paretogait_plugins.solvers.reflex.solver import design_base_state, save_design
+
+from paretogait import paths
+from paretogait.errors import InputError
+from paretogait.interfaces import Normalization, Problem
 
 ROOT = paths.project_root()
 

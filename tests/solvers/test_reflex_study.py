@@ -5,12 +5,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from paretogait_plugins.models.gait2d import Gait2D
+from paretogait_plugins.solvers.reflex.design import ReflexDesign
 from typer.testing import CliRunner
 
 from paretogait.cli import app
 from paretogait.storage import StudyStore
-from paretogait_plugins.models.gait2d import Gait2D
-from paretogait_plugins.solvers.reflex.design import ReflexDesign
 
 STUDY = """
 [study]

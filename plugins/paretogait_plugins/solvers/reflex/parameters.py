@@ -9,12 +9,12 @@ value outside its bounds with an error naming the parameter.
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
-from typing import Iterable, Mapping
 
 import numpy as np
 
-__all__ = ["ParameterSpec", "DesignSpace", "ParameterBoundsError", "UncoveredMuscleError"]
+__all__ = ["DesignSpace", "ParameterBoundsError", "ParameterSpec", "UncoveredMuscleError"]
 
 
 class ParameterBoundsError(ValueError):

@@ -30,7 +30,7 @@ from paretogait.errors import InputError
 from paretogait.interfaces import Problem, Solver
 from paretogait.records import SolveResult
 
-__all__ = ["ReflexSolver", "load_design", "save_design", "DESIGN_FORMAT"]
+__all__ = ["DESIGN_FORMAT", "ReflexSolver", "load_design", "save_design"]
 
 DESIGN_FORMAT = "paretogait-reflex-design"
 
