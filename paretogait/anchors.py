@@ -9,9 +9,10 @@ distributions' versions.  Their hash is the **anchor token**
 1. from its own file (a resumed study);
 2. from the study file named by ``[normalization] anchors_from`` (an earlier
    study of the same problem; its anchor token must match);
-3. from the user cache, ``anchors/<token>.json`` in
-   ``$PARETOGAIT_CACHE_DIR`` (default ``$XDG_CACHE_HOME/paretogait``, else
-   ``~/.cache/paretogait``), unless ``[normalization] cache = false``;
+3. from the user cache, ``anchors/<token>.json`` in the project's cache
+   folder (:func:`paretogait.diskcache.cache_dir`: ``$PARETOGAIT_CACHE_DIR``,
+   default ``$XDG_CACHE_HOME/paretogait``, else ``~/.cache/paretogait``),
+   unless ``[normalization] cache = false``;
 4. by solving them; the result is then written to the cache.
 
 The study file records which (``/normalization`` attribute ``source``:
@@ -22,17 +23,17 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from paretogait import diskcache
 from paretogait.errors import ConfigError
 from paretogait.interfaces import Normalization
 
-__all__ = ["anchor_token", "cache_dir", "from_study", "read_cached", "write_cached"]
+__all__ = ["anchor_token", "from_study", "read_cached", "write_cached"]
 
 
 def anchor_token(plugins: list[dict[str, Any]]) -> str:
@@ -45,16 +46,8 @@ def anchor_token(plugins: list[dict[str, Any]]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
-def cache_dir() -> Path:
-    env = os.environ.get("PARETOGAIT_CACHE_DIR")
-    if env:
-        return Path(env)
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    return (Path(xdg) if xdg else Path.home() / ".cache") / "paretogait"
-
-
 def _cache_file(token: str) -> Path:
-    return cache_dir() / "anchors" / f"{token}.json"
+    return diskcache.cache_dir() / "anchors" / f"{token}.json"
 
 
 def read_cached(token: str, n_obj: int) -> tuple[Normalization, str] | None:
@@ -88,10 +81,7 @@ def write_cached(token: str, norm: Normalization, anchors_F: np.ndarray, study: 
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(json.dumps(data, indent=1), encoding="utf-8")
-        os.replace(tmp, path)
+        diskcache.write_atomic(path, json.dumps(data, indent=1).encode("utf-8"))
     except OSError:
         return None
     return path

@@ -366,7 +366,7 @@ for label, name, edits, extra in [
     ("weights length", "walking_collocation",
      [("weights = [[0.25, 0.25, 0.25, 0.25]]", "weights = [[0.5, 0.5]]")], ""),
     ("reference missing", "walking_collocation",
-     [('path = "{shared_data}/falisse2019/tidy_falisse2019.csv"', 'path = "nope.csv"')], ""),
+     [('path = "{data}/references/tidy_falisse2019.csv"', 'path = "nope.csv"')], ""),
     ("objective exponent 0", "walking_collocation",
      [('name = "soft_max_activation"', 'name = "soft_max_activation"\nexponent = 0.0')], ""),
     ("lattice 0", "lattice_collocation", [("divisions = ", "divisions = 0 #")], ""),
