@@ -40,9 +40,13 @@ def _gait2d_names() -> set[str]:
     return names
 
 
-@pytest.fixture(scope="module", params=["", PREFIX], ids=["gait2d", "renamed"])
+@pytest.fixture(
+    scope="module", params=[("", False), (PREFIX, False), ("", True), (PREFIX, True)],
+    ids=["gait2d", "renamed", "toes", "renamed-toes"],
+)
 def model(request):
-    return Gait2D(body_mass=62.0, height=1.70, name_prefix=request.param)
+    prefix, toes = request.param
+    return Gait2D(body_mass=62.0, height=1.70, name_prefix=prefix, toes=toes)
 
 
 def test_gait2d_and_its_renamed_variant_fulfil_the_contract(model) -> None:

@@ -17,9 +17,10 @@ from scipy.optimize import brentq, fsolve  # noqa: E402
 from paretogait_plugins.models.gait2d import Gait2D  # noqa: E402
 
 
-@pytest.fixture(scope="module")
-def model(gait2d) -> Gait2D:
-    return gait2d
+@pytest.fixture(scope="module", params=["default", "toes"])
+def model(request, gait2d) -> Gait2D:
+    """Every model test runs for every variant: the default model and ``toes=True``."""
+    return gait2d if request.param == "default" else Gait2D(toes=True)
 
 
 @pytest.fixture(scope="module")
@@ -212,10 +213,14 @@ def test_rigid_drop_comes_to_rest_in_mujoco(model: Gait2D, view) -> None:
     for _ in range(int(3.0 / m.opt.timestep)):
         mujoco.mj_step(m, d)
     assert np.max(np.abs(d.qvel)) < 1e-3, "not at rest"
-    gids = list(mv.sphere_geoms.values())
+    feet = set(model.parameters().feet().values())
+    on_foot = np.array([s.body in feet for s in model.parameters().spheres])
+    gids = [mv.sphere_geoms[s.name] for s in model.parameters().spheres]
     depth = np.array([m.geom_size[g][0] - d.geom_xpos[g][2] for g in gids])
     assert np.all(depth < 0.01), depth
-    assert np.all(depth > 0), "every sphere should carry load"
+    assert np.all(depth[on_foot] > 0), "every sphere of the foot proper should carry load"
+    # toes variant: on three coplanar spheres the rigid body rests on two; the toe touches within 0.5 mm
+    assert np.all(np.abs(depth[~on_foot]) < 5e-4), depth
     cf = mv.contact_forces(d)
     ratio = (cf["grf_r"][1] + cf["grf_l"][1]) / model.weight
     assert abs(ratio - 1.0) < 0.05, ratio
@@ -263,14 +268,15 @@ def test_contact_is_smooth_and_friction_opposes_slip(model: Gait2D, view) -> Non
 def test_mirror_is_an_involution(model: Gait2D) -> None:
     mir = model.mirror
     rng = np.random.default_rng(6)
-    for signal, n in (("q", 12), ("a", 18), ("a_torque", 3), ("e", 18)):
+    nq, nm, na = len(model.coordinate_names()), len(model.muscle_names()), len(model.torque_actuator_names())
+    for signal, n in (("q", nq), ("a", nm), ("a_torque", na), ("e", nm)):
         x = rng.normal(size=n)
         np.testing.assert_array_equal(mir.apply(signal, mir.apply(signal, x)), x)
         P = mir.matrix(signal)
         np.testing.assert_array_equal(P @ P, np.eye(n))
-    q = casadi.SX.sym("q", 12)
+    q = casadi.SX.sym("q", nq)
     twice = casadi.Function("f", [q], [mir.apply("q", mir.apply("q", q))])
-    x = rng.normal(size=12)
+    x = rng.normal(size=nq)
     np.testing.assert_allclose(np.asarray(twice(x)).ravel(), x)
 
 
@@ -282,8 +288,8 @@ def test_mirror_maps_right_stance_to_left_stance(model: Gait2D, view) -> None:
     q[c.index("knee_angle_l")] = -1.2
     q[c.index("arm_flex_r")] = 0.3
     q[c.index("arm_flex_l")] = -0.2
-    qd = np.linspace(-1, 1, 12)
-    a = np.linspace(0.01, 0.9, 18)
+    qd = np.linspace(-1, 1, view.nq)
+    a = np.linspace(0.01, 0.9, view.nm)
     a_t = np.array([0.1, 0.2, -0.3])
     mir = model.mirror
     qm, qdm, am, atm = mir.mirror_state(q, qd, a, a_t)
@@ -336,8 +342,8 @@ def test_invalid_subject_is_an_input_error() -> None:
 def test_metabolic_rate_is_positive_and_grows_with_excitation(model: Gait2D, view) -> None:
     Q, Qd, _ = _random_states(model, 20, seed=7)
     for q, qd in zip(Q, Qd):
-        lo = np.asarray(view.metabolic(q, qd, np.full(18, 0.1), np.full(18, 0.1))[0]).ravel()
-        hi = np.asarray(view.metabolic(q, qd, np.full(18, 0.6), np.full(18, 0.6))[0]).ravel()
+        lo = np.asarray(view.metabolic(q, qd, np.full(view.nm, 0.1), np.full(view.nm, 0.1))[0]).ravel()
+        hi = np.asarray(view.metabolic(q, qd, np.full(view.nm, 0.6), np.full(view.nm, 0.6))[0]).ravel()
         assert np.all(lo > 0) and np.all(hi > 0)
         assert hi.sum() > lo.sum()
 
@@ -372,7 +378,7 @@ def test_reference_maps(model: Gait2D) -> None:
 
 def test_dynamics_residual_is_inverse_dynamics_minus_joint_torques(model: Gait2D, view) -> None:
     Q, Qd, Qdd = _random_states(model, 3, seed=8)
-    a = np.full(18, 0.2)
+    a = np.full(view.nm, 0.2)
     at = np.array([0.1, -0.2, 0.3])
     for q, qd, qdd in zip(Q, Qd, Qdd):
         f = view.contact(q, qd)[0]
@@ -387,7 +393,9 @@ def test_plugin_rules(model: Gait2D) -> None:
     model.casadi_view()
     clone = pickle.loads(pickle.dumps(model))
     assert not hasattr(clone, "casadi_view_")
-    assert clone.get_params() == {"body_mass": 75.0, "height": 1.75, "parameter_file": None, "name_prefix": ""}
+    assert clone.get_params() == {
+        "body_mass": 75.0, "height": 1.75, "parameter_file": None, "name_prefix": "", "toes": model.toes,
+    }
     assert model.capabilities == frozenset({"casadi", "mujoco"})
 
 

@@ -251,9 +251,10 @@ def build_casadi_view(params: Parameters) -> CasadiView:
             tp.append(ca.SX(0))
             continue
         k, th, d = spec["k"], spec["theta"], spec["damping"]
-        tp.append(
-            k[0] * ca.exp(k[1] * (q[i] - th[1])) + k[2] * ca.exp(k[3] * (q[i] - th[0])) - d * qdot[i]
-        )
+        torque = k[0] * ca.exp(k[1] * (q[i] - th[1])) + k[2] * ca.exp(k[3] * (q[i] - th[0])) - d * qdot[i]
+        if spec.get("stiffness"):  # linear spring about 0 (the toes variant's MTP joint)
+            torque = torque - spec["stiffness"] * q[i]
+        tp.append(torque)
     tau_passive = ca.vertcat(*tp)
     F["passive_torques"] = ca.Function("passive_torques", [q, qdot], [tau_passive], ["q", "qdot"], ["tau_passive"])
 

@@ -159,7 +159,9 @@ def build_mjcf(params: Parameters, *, locked: dict[str, float] | None = None) ->
     if feet:
         out("  <sensor>")
         for f in feet:
-            out(f'    <contact name="grf_{f}" body1="{f}" data="force" reduce="netforce" num="1"/>')
+            # a foot with a child (the toes variant's toe segment): the contact of its subtree
+            which = "subtree1" if P.children(f) else "body1"
+            out(f'    <contact name="grf_{f}" {which}="{f}" data="force" reduce="netforce" num="1"/>')
         out("  </sensor>")
     out("</mujoco>")
     return "\n".join(lines) + "\n"

@@ -19,8 +19,8 @@ from paretogait.interfaces import (
 
 from .mirror import Mirror
 from .parameters import (
-    COORDINATES,
     Parameters,
+    coordinates_for,
     load_parameters,
     muscle_names_from,
     read_toml,
@@ -47,6 +47,12 @@ class Gait2D(GaitModel):
       ``body_mass**(2/3)`` (see ``data/models/gait2d/README.md``).
     * ``parameter_file``: a TOML file in the format of
       ``data/models/gait2d/parameters.toml``; ``None`` uses that file.
+    * ``toes``: ``True`` adds a metatarsophalangeal (MTP) pin joint per foot
+      (coordinates ``mtp_angle_r``/``mtp_angle_l``, appended after the default
+      twelve; dorsiflexion positive) with a toe segment, a toe contact sphere
+      and a passive MTP spring and damper (``[toes]`` and
+      ``[coordinates.mtp_angle]`` in the parameter file; sources in the README).
+      ``False`` (default) is the model as before, bit for bit.
     * ``name_prefix``: a prefix put before every coordinate, body, contact
       sphere, muscle and torque-actuator name (``""``: the parameter file's
       names).  The physics is unchanged; the contract tests use it to show
@@ -78,11 +84,13 @@ class Gait2D(GaitModel):
         height: float = 1.75,
         parameter_file: str | None = None,
         name_prefix: str = "",
+        toes: bool = False,
     ) -> None:
         self.body_mass = body_mass
         self.height = height
         self.parameter_file = parameter_file
         self.name_prefix = name_prefix
+        self.toes = toes
 
     # ------------------------------------------------------------ parameters
     def parameter_path(self) -> Path:
@@ -92,7 +100,8 @@ class Gait2D(GaitModel):
         """The scaled parameters (cached)."""
         if getattr(self, "params_", None) is None:
             self.params_ = load_parameters(
-                self.parameter_path(), body_mass=self.body_mass, height=self.height, prefix=self.name_prefix
+                self.parameter_path(), body_mass=self.body_mass, height=self.height, prefix=self.name_prefix,
+                toes=self.toes,
             )
         return self.params_
 
@@ -106,16 +115,16 @@ class Gait2D(GaitModel):
         return f"{self.name_prefix}{canonical}"
 
     def coordinate_names(self) -> list[str]:
-        return [self._name(c) for c in COORDINATES]
+        return [self._name(c) for c in coordinates_for(toes=self.toes is True)]
 
     def muscle_names(self) -> list[str]:
         return [self._name(m) for m in muscle_names_from(self._raw())]
 
     def torque_actuator_names(self) -> list[str]:
-        return [self._name(a) for a in torque_actuator_names_from(self._raw())]
+        return [self._name(a) for a in torque_actuator_names_from(self._raw(), toes=self.toes is True)]
 
     def arm_actuator_names(self) -> list[str]:
-        return [self._name(n) for n in torque_actuator_names_from(self._raw()) if n.startswith("arm_")]
+        return [self._name(n) for n in torque_actuator_names_from(self._raw(), toes=self.toes is True) if n.startswith("arm_")]
 
     @property
     def mirror(self) -> Mirror:
@@ -153,6 +162,8 @@ class Gait2D(GaitModel):
         except KeyError as exc:
             raise InputError(f"gait2d parameter file {str(self.parameter_path())!r} lacks the entry gait.{exc.args[0]}") from None
         roles = {"hip": "hip_flexion", "knee": "knee_angle", "ankle": "ankle_angle", "shoulder": "arm_flex"}
+        if self.toes:
+            roles["mtp"] = "mtp_angle"
         feet = P.feet()
         sides = tuple(
             Side(

@@ -35,6 +35,7 @@ from paretogait.errors import InputError
 __all__ = [
     "COORDINATES",
     "SIDES",
+    "TOE_COORDINATES",
     "Body",
     "Muscle",
     "Parameters",
@@ -63,6 +64,14 @@ COORDINATES: tuple[str, ...] = (
     "arm_flex_r",
     "arm_flex_l",
 )
+
+#: Coordinates the ``toes`` variant appends (metatarsophalangeal joints, dorsiflexion positive).
+TOE_COORDINATES: tuple[str, ...] = ("mtp_angle_r", "mtp_angle_l")
+
+
+def coordinates_for(*, toes: bool) -> tuple[str, ...]:
+    """Coordinate order of the model variant (the default order, then the toe joints)."""
+    return COORDINATES + TOE_COORDINATES if toes else COORDINATES
 
 
 @dataclass(frozen=True)
@@ -183,8 +192,29 @@ class Parameters:
         return next(b for b in self.bodies if b.parent is None)
 
     def feet(self) -> dict[str, str]:
-        """Side -> the body carrying that side's contact spheres."""
-        return {s.side: s.body for s in self.spheres}
+        """Side -> the foot: the body nearest the root among those carrying that side's spheres.
+
+        Its origin is the ankle; with toes, the toe segment (a child of the foot)
+        carries a sphere too, and the foot's contact is that of its subtree.
+        """
+        order = {b.name: i for i, b in enumerate(self.bodies)}
+        out: dict[str, str] = {}
+        for s in self.spheres:
+            if s.side not in out or self._depth(s.body) < self._depth(out[s.side]) or (
+                self._depth(s.body) == self._depth(out[s.side]) and order[s.body] < order[out[s.side]]
+            ):
+                out[s.side] = s.body
+        return out
+
+    def _depth(self, name: str) -> int:
+        depth, b = 0, self.body(name)
+        while b.parent is not None:
+            depth, b = depth + 1, self.body(b.parent)
+        return depth
+
+    def children(self, name: str) -> list[str]:
+        """Names of the bodies whose parent is ``name``."""
+        return [b.name for b in self.bodies if b.parent == name]
 
     # ------------------------------------------------------------ look-ups
     def body(self, name: str) -> Body:
@@ -235,19 +265,28 @@ def muscle_names_from(raw: dict[str, Any]) -> list[str]:
     return [f"{m}_{s}" for s in SIDES for m in base]
 
 
-def torque_actuator_names_from(raw: dict[str, Any]) -> list[str]:
+def torque_actuator_names_from(raw: dict[str, Any], *, toes: bool = False) -> list[str]:
     names: list[str] = []
+    coordinates = coordinates_for(toes=toes)
     for name, spec in raw.get("torque_actuators", {}).items():
         coord = spec.get("coordinate", name)
-        if coord in COORDINATES:
+        if coord in coordinates:
             names.append(name)
         else:
             names.extend(f"{name}_{s}" for s in SIDES)
     return names
 
 
-def load_parameters(path: str | Path, *, body_mass: float, height: float, prefix: str = "") -> Parameters:
-    """Read the parameter file at ``path`` and scale it to the subject (names with ``prefix``)."""
+def load_parameters(
+    path: str | Path, *, body_mass: float, height: float, prefix: str = "", toes: bool = False
+) -> Parameters:
+    """Read the parameter file at ``path`` and scale it to the subject (names with ``prefix``).
+
+    ``toes``: the variant with a metatarsophalangeal joint, a toe segment and a
+    toe contact sphere per foot (the parameter file's ``[toes]`` table).
+    """
+    if not isinstance(toes, bool):
+        raise InputError(f"The 'toes' parameter of gait2d must be true or false; got {toes!r}")
     for what, value in (("body_mass", body_mass), ("height", height)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
             raise InputError(f"The {what!r} parameter of gait2d must be > 0; got {value!r}")
@@ -255,12 +294,13 @@ def load_parameters(path: str | Path, *, body_mass: float, height: float, prefix
         raise InputError(f"The 'name_prefix' parameter of gait2d must be letters, digits and '_'; got {prefix!r}")
     raw = read_toml(path)
     try:
-        return with_prefix(_build(raw, float(body_mass), float(height), str(path)), prefix)
+        return with_prefix(_build(raw, float(body_mass), float(height), str(path), toes=toes), prefix)
     except KeyError as exc:
         raise InputError(f"gait2d parameter file {str(path)!r} lacks the entry {exc}") from None
 
 
-def _build(raw: dict[str, Any], M: float, H: float, source: str) -> Parameters:
+def _build(raw: dict[str, Any], M: float, H: float, source: str, *, toes: bool = False) -> Parameters:
+    coordinates = coordinates_for(toes=toes)
     seg = raw["segments"]
     moco = raw["moco"]
     g = float(raw["reference"].get("gravity", 9.81))
@@ -394,11 +434,14 @@ def _build(raw: dict[str, Any], M: float, H: float, source: str) -> Parameters:
             )
         )
 
-    spheres = tuple(
+    spheres_list = [
         Sphere(f"{name}_{side}", f"foot_{side}", _t(sphere_local[name]), float(s["radius"]), side)
         for side in SIDES
         for name, s in spheres_raw.items()
-    )
+    ]
+    if toes:
+        bodies, spheres_list = _add_toes(raw, bodies, spheres_list, s_foot, calcn_moco)
+    spheres = tuple(sorted(spheres_list, key=lambda sp: SIDES.index(sp.side)))  # stable: per side
 
     # ---------------------------------------------------------- ranges, passive
     coords_raw = raw["coordinates"]
@@ -411,7 +454,7 @@ def _build(raw: dict[str, Any], M: float, H: float, source: str) -> Parameters:
 
     ranges: dict[str, tuple[float, float]] = {}
     passive: dict[str, dict[str, Any]] = {}
-    for c in COORDINATES:
+    for c in coordinates:
         entry = coord_entry(c)
         lo, hi = (float(v) for v in entry["range"])
         if not lo < hi:
@@ -423,16 +466,18 @@ def _build(raw: dict[str, Any], M: float, H: float, source: str) -> Parameters:
                 "theta": tuple(float(v) for v in entry["passive_theta"]),
                 "damping": float(entry.get("damping", 0.0)),
             }
+            if "stiffness" in entry:  # a linear spring about q = 0 (the MTP joint)
+                passive[c]["stiffness"] = float(entry["stiffness"])
 
     # ---------------------------------------------------------- actuators
     actuators: list[TorqueActuator] = []
     for name, spec in raw.get("torque_actuators", {}).items():
         coord = spec.get("coordinate", name)
-        targets = [(name, coord)] if coord in COORDINATES else [
+        targets = [(name, coord)] if coord in coordinates else [
             (f"{name}_{s}", f"{coord}_{s}") for s in SIDES
         ]
         for act_name, c in targets:
-            if c not in COORDINATES:
+            if c not in coordinates:
                 raise InputError(f"gait2d: torque actuator {name!r} names unknown coordinate {c!r}")
             actuators.append(
                 TorqueActuator(act_name, c, float(spec["max_torque"]), float(spec["time_constant"]))
@@ -477,8 +522,8 @@ def _build(raw: dict[str, Any], M: float, H: float, source: str) -> Parameters:
                 k_c = int(k_c)
                 if not 0 < k_c < len(pts) - 1:
                     raise InputError(f"gait2d muscle {base!r}: conditional point index {k_c} must be inside the path")
-                coord_c = f"{coord_c}_{side}" if f"{coord_c}_{side}" in COORDINATES else coord_c
-                if coord_c not in COORDINATES:
+                coord_c = f"{coord_c}_{side}" if f"{coord_c}_{side}" in coordinates else coord_c
+                if coord_c not in coordinates:
                     raise InputError(f"gait2d muscle {base!r}: unknown coordinate {coord_c!r}")
                 conditional = (k_c, coord_c, float(lo_c), float(hi_c))
                 if not (conditional[2] <= 0.0 <= conditional[3]):  # inactive in the neutral pose
@@ -516,7 +561,7 @@ def _build(raw: dict[str, Any], M: float, H: float, source: str) -> Parameters:
         body_mass=M,
         height=H,
         gravity=g,
-        coordinates=COORDINATES,
+        coordinates=coordinates,
         bodies=tuple(bodies),
         spheres=spheres,
         muscles=tuple(muscles),
@@ -530,6 +575,54 @@ def _build(raw: dict[str, Any], M: float, H: float, source: str) -> Parameters:
         source=source,
         raw=raw,
     )
+
+
+def _add_toes(
+    raw: dict[str, Any], bodies: list[Body], spheres: list[Sphere], s_foot: float, calcn_moco: np.ndarray
+) -> tuple[list[Body], list[Sphere]]:
+    """The toes variant: split each foot into the foot proper and a toe segment on an MTP pin joint.
+
+    The toe segment (joint centre, mass, COM, moment of inertia) is 2D_gait.osim's
+    ``toes_r`` body, scaled with the foot (mass: the toes' share of 2D_gait.osim's
+    talus + calcn + toes).  The foot proper takes the rest, placed so that with
+    the toes straight (q_mtp = 0) foot and toes together have the default foot's
+    mass, centre of mass and moment of inertia: the variant changes only what the
+    joint adds.  The toe spheres are given in the Moco toes frame.
+    """
+    spec = raw["toes"]
+    mtp = s_foot * (calcn_moco + _vec(spec["mtp_in_calcn"], "toes.mtp_in_calcn"))
+    share = float(spec["mass_moco"]) / float(spec["foot_mass_moco"])
+    if not 0.0 < share < 1.0:
+        raise InputError("gait2d: toes.mass_moco must be between 0 and toes.foot_mass_moco")
+    com_toes_local = s_foot * _vec(spec["com_moco"], "toes.com_moco")
+    gyration = s_foot * math.sqrt(float(spec["izz_moco"]) / float(spec["mass_moco"]))
+    out: list[Body] = []
+    toes_bodies: list[Body] = []
+    for b in bodies:
+        if not b.name.startswith("foot_"):
+            out.append(b)
+            continue
+        side = b.name[len("foot_"):]
+        m_all, c_all, i_all = b.mass, np.asarray(b.com), b.inertia
+        m_t = share * m_all
+        c_t = mtp + com_toes_local
+        i_t = m_t * gyration**2
+        m_f = m_all - m_t
+        c_f = (m_all * c_all - m_t * c_t) / m_f
+        i_f = i_all - (i_t + m_t * float(np.sum((c_t - c_all) ** 2))) - m_f * float(np.sum((c_f - c_all) ** 2))
+        if i_f <= 0.0:
+            raise InputError("gait2d: the toe segment leaves the foot proper no positive moment of inertia")
+        out.append(replace(b, mass=m_f, com=_t(c_f), inertia=i_f))
+        toes_bodies.append(
+            Body(f"toes_{side}", b.name, f"mtp_angle_{side}", _t(mtp), m_t, _t(com_toes_local), i_t)
+        )
+    toe_spheres = [
+        Sphere(f"{name}_{side}", f"toes_{side}", _t(s_foot * _vec(sp["location_moco"], f"toes.spheres.{name}")),
+               float(sp["radius"]), side)
+        for side in SIDES
+        for name, sp in spec["spheres"].items()
+    ]
+    return out + toes_bodies, spheres + toe_spheres
 
 
 def with_prefix(P: Parameters, prefix: str) -> Parameters:
