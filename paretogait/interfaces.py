@@ -235,7 +235,9 @@ class Side:
     * ``coordinates``: role -> coordinate.  Roles and their sign (all rad):
       ``hip`` (flexion positive), ``knee`` (extension positive: 0 straight,
       flexion negative), ``ankle`` (dorsiflexion positive), ``shoulder``
-      (arm flexion positive); a model declares the roles it has.
+      (arm flexion positive), ``mtp`` (metatarsophalangeal joint, toe
+      dorsiflexion positive; gait2d's toes variant); a model declares the
+      roles it has.
     * ``muscles``: role -> muscle; the role is the muscle's anatomical group
       (``gluteus_maximus``, ``vasti``...), the vocabulary of reflex
       controllers (Geyer & Herr 2010).

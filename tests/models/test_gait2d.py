@@ -413,3 +413,98 @@ def test_import_is_light() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]
+
+
+# ------------------------------------------------------------- toes variant
+@pytest.fixture(scope="module")
+def toes() -> Gait2D:
+    return Gait2D(toes=True)
+
+
+def test_default_model_has_no_toes(gait2d) -> None:
+    assert len(gait2d.coordinate_names()) == 12 and not gait2d.toes
+    assert not any(b.name.startswith("toes") for b in gait2d.parameters().bodies)
+    assert "subtree1" not in gait2d.mjcf() and 'body1="foot_r"' in gait2d.mjcf()
+
+
+def test_toes_add_one_joint_segment_and_sphere_per_foot(gait2d, toes: Gait2D) -> None:
+    c = toes.coordinate_names()
+    assert c == gait2d.coordinate_names() + ["mtp_angle_r", "mtp_angle_l"]
+    P = toes.parameters()
+    assert P.body("toes_r").parent == "foot_r" and P.body("toes_r").coordinate == "mtp_angle_r"
+    assert [s.name for s in P.spheres] == ["heel_r", "ball_r", "toe_r", "heel_l", "ball_l", "toe_l"]
+    assert P.feet() == {"r": "foot_r", "l": "foot_l"}
+    lay = toes.layout()
+    assert [s.coordinates["mtp"] for s in lay.sides] == ["mtp_angle_r", "mtp_angle_l"]
+    mir = toes.mirror
+    assert c[mir.q_perm[c.index("mtp_angle_r")]] == "mtp_angle_l"
+    assert 'subtree1="foot_r"' in toes.mjcf()
+    # toe share of the foot mass: 2D_gait.osim toes / (talus + calcn + toes)
+    foot = gait2d.parameters().body("foot_r").mass
+    assert P.body("toes_r").mass == pytest.approx(foot * 0.17866389231100799 / 1.292220007822829)
+
+
+def test_straight_toes_move_as_the_default_foot(gait2d, toes: Gait2D) -> None:
+    """At q_mtp = 0 foot + toes have the default foot's mass, COM and inertia: same mass matrix and bias."""
+    vd, vt = gait2d.casadi_view(), toes.casadi_view()
+    Q, Qd, _ = _random_states(gait2d, 5, seed=11)
+    for q, qd in zip(Q, Qd):
+        qt, qdt = np.r_[q, 0.0, 0.0], np.r_[qd, 0.0, 0.0]
+        np.testing.assert_allclose(np.asarray(vt.mass_matrix(qt))[:12, :12], np.asarray(vd.mass_matrix(q)),
+                                   rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(np.asarray(vt.bias_forces(qt, qdt)).ravel()[:12],
+                                   np.asarray(vd.bias_forces(q, qd)).ravel(), rtol=1e-10, atol=1e-9)
+        np.testing.assert_allclose(np.asarray(vt.kinematics(qt)[0]), np.asarray(vd.kinematics(q)[0]), atol=1e-14)
+    # bending the toes changes the dynamics (the joint is real)
+    qt = np.r_[Q[0], 0.5, 0.0]
+    assert not np.allclose(np.asarray(vt.mass_matrix(qt))[:12, :12], np.asarray(vd.mass_matrix(Q[0])), rtol=1e-6)
+
+
+def test_mtp_passive_torque_is_the_cited_spring_damper_and_limit(toes: Gait2D) -> None:
+    view = toes.casadi_view()
+    i = toes.coordinate_names().index("mtp_angle_r")
+    for qm, qdm in ((0.0, 0.0), (0.3, 1.0), (0.8, -2.0), (1.1, 0.5)):
+        q, qd = np.zeros(view.nq), np.zeros(view.nq)
+        q[i], qd[i] = qm, qdm
+        limit = -0.9 * np.exp(14.87 * (qm - 1.1345)) + 0.18 * np.exp(-70.08 * qm)
+        expected = limit - 25.0 * qm - 2.0 * qdm
+        assert float(view.passive_torques(q, qd)[i]) == pytest.approx(expected, rel=1e-12)
+    # the MuJoCo view applies the same passive torque
+    mv = toes.mujoco_view()
+    q[i], qd[i] = 0.4, 0.7
+    qfrc, _ = mv.applied_forces(mv.q_to_qpos(q), mv.qdot_to_qvel(qd), np.zeros(view.nm))
+    assert mv.qvel_to_qdot(qfrc)[i] == pytest.approx(float(view.passive_torques(q, qd)[i]), rel=1e-12)
+
+
+def test_toe_contact_counts_in_the_foot_sensor(toes: Gait2D) -> None:
+    view = toes.casadi_view()
+    q0 = _rigid_standing_pose(toes, view)
+    c = toes.coordinate_names()
+    locked = {name: float(q0[i]) for i, name in enumerate(c) if not name.startswith("pelvis")}
+    mv = toes.mujoco_view(locked=locked)
+    m, d = mv.model, mujoco.MjData(mv.model)
+    q = q0.copy()
+    q[c.index("pelvis_tilt")] -= 0.15  # lean forward: the body stands on balls and toes
+    d.qpos[:] = mv.q_to_qpos(q)
+    for _ in range(int(0.5 / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+    cf = mv.contact_forces(d)
+    assert cf["toe_r"][1] > 1.0, cf
+    sensor = d.sensordata[mv.contact_sensors[0] : mv.contact_sensors[0] + 3]
+    # the sensor gives the force in the world frame (MuJoCo z = our y)
+    assert abs(sensor[2]) == pytest.approx(cf["grf_r"][1], rel=1e-6)
+
+
+def test_bad_toes_setting_is_an_input_error() -> None:
+    from paretogait.errors import InputError
+
+    with pytest.raises(InputError, match="toes"):
+        Gait2D(toes="yes").parameters()
+
+
+def test_walking_toes_study_builds_the_toes_variant() -> None:
+    from paretogait import load_study_file, paths
+    from paretogait.runner import build_study
+
+    built = build_study(load_study_file(paths.project_root() / "studies" / "walking_toes.toml"))
+    assert built.model.toes is True and "mtp_angle_r" in built.model.coordinate_names()
