@@ -44,7 +44,8 @@ def test_inverse_dynamics_matches_mj_inverse(model: Gait2D, view) -> None:
     mv = model.mujoco_view()
     m = mv.model
     m_opt_flags = m.opt.disableflags
-    m.opt.disableflags = m_opt_flags | mujoco.mjtDisableBit.mjDSBL_CONTACT | mujoco.mjtDisableBit.mjDSBL_LIMIT
+    m.opt.disableflags = (m_opt_flags | mujoco.mjtDisableBit.mjDSBL_CONTACT | mujoco.mjtDisableBit.mjDSBL_LIMIT
+                          | mujoco.mjtDisableBit.mjDSBL_SPRING | mujoco.mjtDisableBit.mjDSBL_DAMPER)  # the toes' MuJoCo joint spring/damper
     try:
         d = mujoco.MjData(m)
         Q, Qd, Qdd = _random_states(model, 200, seed=1)
@@ -164,10 +165,14 @@ def test_mujoco_applies_the_documented_muscle_model(model: Gait2D, view) -> None
     mv = model.mujoco_view()
     Q, Qd, _ = _random_states(model, 5, seed=4)
     a = np.random.default_rng(5).uniform(0, 1, view.nm)
+    d = mujoco.MjData(mv.model)
     for q, qd in zip(Q, Qd):
         qfrc, F = mv.applied_forces(mv.q_to_qpos(q), mv.qdot_to_qvel(qd), a)
+        d.qpos[:], d.qvel[:] = mv.q_to_qpos(q), mv.qdot_to_qvel(qd)
+        mujoco.mj_forward(mv.model, d)  # qfrc_passive: MuJoCo joint springs/dampers (toes variant's MTP)
         tau, tau_m, tau_p, _ = view.joint_torques(q, qd, a, np.zeros(view.na))
-        np.testing.assert_allclose(mv.qvel_to_qdot(qfrc), np.asarray(tau_m + tau_p).ravel(), rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(mv.qvel_to_qdot(qfrc + d.qfrc_passive), np.asarray(tau_m + tau_p).ravel(),
+                                   rtol=1e-12, atol=1e-9)
         np.testing.assert_allclose(F, np.asarray(view.muscle_forces(q, qd, a)[0]).ravel(), rtol=1e-12)
 
 
@@ -469,11 +474,34 @@ def test_mtp_passive_torque_is_the_cited_spring_damper_and_limit(toes: Gait2D) -
         limit = -0.9 * np.exp(14.87 * (qm - 1.1345)) + 0.18 * np.exp(-70.08 * qm)
         expected = limit - 25.0 * qm - 2.0 * qdm
         assert float(view.passive_torques(q, qd)[i]) == pytest.approx(expected, rel=1e-12)
-    # the MuJoCo view applies the same passive torque
+    # the MuJoCo view applies the same passive torque: the limit torque through qfrc_applied,
+    # spring and damper as MuJoCo joint stiffness/damping (qfrc_passive)
     mv = toes.mujoco_view()
     q[i], qd[i] = 0.4, 0.7
     qfrc, _ = mv.applied_forces(mv.q_to_qpos(q), mv.qdot_to_qvel(qd), np.zeros(view.nm))
-    assert mv.qvel_to_qdot(qfrc)[i] == pytest.approx(float(view.passive_torques(q, qd)[i]), rel=1e-12)
+    d = mujoco.MjData(mv.model)
+    d.qpos[:], d.qvel[:] = mv.q_to_qpos(q), mv.qdot_to_qvel(qd)
+    mujoco.mj_forward(mv.model, d)
+    passive = mv.qvel_to_qdot(d.qfrc_passive)[i]
+    assert passive == pytest.approx(-25.0 * 0.4 - 2.0 * 0.7, rel=1e-12)
+    assert mv.qvel_to_qdot(qfrc)[i] + passive == pytest.approx(float(view.passive_torques(q, qd)[i]), rel=1e-12)
+
+
+def test_toes_forward_simulation_is_stable(toes: Gait2D) -> None:
+    """A free fall onto the ground with relaxed muscles at 1 ms: no MuJoCo instability.
+
+    With the MTP damping (2 N m s/rad) applied explicitly through qfrc_applied this blew up
+    after 4 ms (toe inertia about the MTP joint 2.2e-4 kg m^2: dt d / I = 9 > 2)."""
+    view = toes.casadi_view()
+    sim = toes.mujoco_view().simulator()
+    q = _rigid_standing_pose(toes, view)
+    q[toes.coordinate_names().index("pelvis_ty")] += 0.02
+    sim.reset(q)
+    e = np.zeros(view.nm)
+    for _ in range(300):
+        sim.step(e, np.zeros(view.na))
+    assert np.all(np.isfinite(sim.q)) and np.max(np.abs(sim.qdot)) < 50.0, sim.qdot
+    assert sim.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number == 0
 
 
 def test_toe_contact_counts_in_the_foot_sensor(toes: Gait2D) -> None:

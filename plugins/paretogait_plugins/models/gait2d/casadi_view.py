@@ -42,7 +42,10 @@ Functions (inputs -> outputs):
 ``torque_activation_dynamics(e_torque, a_torque) -> (a_torque_dot[na])``
 ``metabolic(q, qdot, a, e) -> (edot, Adot, Mdot, Sdot, Wdot)`` (W per muscle)
 ``forward_forces(q, qdot, a) -> (tau_applied[nq], F[nm])``
-    muscle + passive joint torques, what the MuJoCo view applies.
+    muscle + passive joint torques, what the MuJoCo view applies through
+    ``qfrc_applied``; the linear spring and damper of a coordinate marked
+    ``forward_joint_passive`` (the toes variant's MTP) are left out, the MJCF
+    has them as MuJoCo joint ``stiffness``/``damping``.
 ``signals(q, qdot, qddot, a, e, a_torque, e_torque) -> every named signal``
     outputs named as in ``model.signals()``.
 """
@@ -272,8 +275,19 @@ def build_casadi_view(params: Parameters) -> CasadiView:
         ["q", "qdot", "a", "a_torque"],
         ["tau", "tau_muscle", "tau_passive", "tau_actuator"],
     )
+    # What the MuJoCo view applies through qfrc_applied: everything but the joint springs and
+    # dampers that the MJCF carries as MuJoCo joint stiffness/damping (``forward_joint_passive``).
+    tau_applied = tau_muscle + tau_passive
+    joint_passive = [
+        (i, spec) for i, c in enumerate(P.coordinates) if (spec := P.passive.get(c)) and spec.get("forward_joint_passive")
+    ]
+    if joint_passive:
+        lin = ca.SX.zeros(nq)
+        for i, spec in joint_passive:
+            lin[i] = spec.get("stiffness", 0.0) * q[i] + spec["damping"] * qdot[i]
+        tau_applied = tau_applied + lin
     F["forward_forces"] = ca.Function(
-        "forward_forces", [q, qdot, a], [tau_muscle + tau_passive, F_mus], ["q", "qdot", "a"], ["tau_applied", "F"]
+        "forward_forces", [q, qdot, a], [tau_applied, F_mus], ["q", "qdot", "a"], ["tau_applied", "F"]
     )
 
     # --------------------------------------------------------------- implicit dynamics

@@ -14,7 +14,10 @@ model, and MuJoCo's ``general`` actuators cannot express it.  The forward
 simulation therefore computes our muscle forces with the CasADi view's
 ``forward_forces`` Function (the very expressions collocation uses) and
 applies ``tau = R^T F + tau_passive`` through ``data.qfrc_applied``
-(:meth:`MujocoView.apply_forces`).  Muscle activations are integrated by
+(:meth:`MujocoView.apply_forces`), except the linear spring and damper of a
+coordinate marked ``forward_joint_passive`` (the toes variant's MTP joints),
+which are MuJoCo joint ``stiffness``/``damping`` (``data.qfrc_passive``, the
+damping integrated implicitly by MuJoCo's Euler integrator).  Muscle activations are integrated by
 :class:`Simulator` with the same smooth De Groote activation dynamics
 (explicit Euler at the MuJoCo time step).  The torque actuators (lumbar,
 arms) are MuJoCo ``general`` actuators with ``dyntype="filter"``: first-order
@@ -115,7 +118,11 @@ def build_mjcf(params: Parameters, *, locked: dict[str, float] | None = None) ->
                 out(f'{ind}  <joint name="{c}" type="{kind}" axis="{axis}"{rng}/>')
         elif b.coordinate not in locked:
             lo, hi = P.ranges[b.coordinate]
-            out(f'{ind}  <joint name="{b.coordinate}" type="hinge" axis="0 -1 0" range="{_f(lo)} {_f(hi)}"/>')
+            spec = P.passive.get(b.coordinate, {})
+            extra = ""
+            if spec.get("forward_joint_passive"):  # spring and damper as MuJoCo's (implicit damping)
+                extra = f' stiffness="{_f(spec.get("stiffness", 0.0))}" damping="{_f(spec["damping"])}"'
+            out(f'{ind}  <joint name="{b.coordinate}" type="hinge" axis="0 -1 0" range="{_f(lo)} {_f(hi)}"{extra}/>')
         I = b.inertia
         out(
             f'{ind}  <inertial pos="{_vec3(b.com)}" mass="{_f(b.mass)}" '

@@ -468,6 +468,10 @@ def _build(raw: dict[str, Any], M: float, H: float, source: str, *, toes: bool =
             }
             if "stiffness" in entry:  # a linear spring about q = 0 (the MTP joint)
                 passive[c]["stiffness"] = float(entry["stiffness"])
+            if entry.get("forward_joint_passive", False):
+                # the forward view applies this joint's linear stiffness and damping as MuJoCo
+                # joint stiffness/damping (damping integrated implicitly), not through forward_forces
+                passive[c]["forward_joint_passive"] = True
 
     # ---------------------------------------------------------- actuators
     actuators: list[TorqueActuator] = []
