@@ -12,9 +12,8 @@ import pytest
 casadi = pytest.importorskip("casadi")
 mujoco = pytest.importorskip("mujoco")
 
-from scipy.optimize import brentq, fsolve  # noqa: E402
-
-from paretogait_plugins.models.gait2d import Gait2D  # noqa: E402
+from paretogait_plugins.models.gait2d import Gait2D
+from scipy.optimize import brentq, fsolve
 
 
 @pytest.fixture(scope="module", params=["default", "toes"])
@@ -170,7 +169,7 @@ def test_mujoco_applies_the_documented_muscle_model(model: Gait2D, view) -> None
         qfrc, F = mv.applied_forces(mv.q_to_qpos(q), mv.qdot_to_qvel(qd), a)
         d.qpos[:], d.qvel[:] = mv.q_to_qpos(q), mv.qdot_to_qvel(qd)
         mujoco.mj_forward(mv.model, d)  # qfrc_passive: MuJoCo joint springs/dampers (toes variant's MTP)
-        tau, tau_m, tau_p, _ = view.joint_torques(q, qd, a, np.zeros(view.na))
+        _, tau_m, tau_p, _ = view.joint_torques(q, qd, a, np.zeros(view.na))
         np.testing.assert_allclose(mv.qvel_to_qdot(qfrc + d.qfrc_passive), np.asarray(tau_m + tau_p).ravel(),
                                    rtol=1e-12, atol=1e-9)
         np.testing.assert_allclose(F, np.asarray(view.muscle_forces(q, qd, a)[0]).ravel(), rtol=1e-12)
@@ -243,7 +242,7 @@ def test_casadi_contact_balances_body_weight_with_small_penetration(model: Gait2
         f = view.contact(q, zero)[0]
         return np.asarray(view.inverse_dynamics(q, zero, zero, f)).ravel()[[iy, it]]
 
-    x, info, ok, msg = fsolve(residual, [q0[iy], q0[it]], full_output=True)
+    x, _info, ok, msg = fsolve(residual, [q0[iy], q0[it]], full_output=True)
     if model.toes:
         # Measured: the pelvis-tilt residual stays at -2.69 N m (the smooth contact's force on a
         # lifted sphere, (d^2 + cf)^(3/4) (1/2 + 1/2 tanh(300 d)), is not 0 for d < 0, and the toe
@@ -253,7 +252,7 @@ def test_casadi_contact_balances_body_weight_with_small_penetration(model: Gait2
     assert ok == 1, msg
     q = q0.copy()
     q[iy], q[it] = x
-    f, grf_r, grf_l, _, depth, _ = view.contact(q, zero)
+    _f, grf_r, grf_l, _, depth, _ = view.contact(q, zero)
     total = float(grf_r[1] + grf_l[1])
     assert total == pytest.approx(model.weight, rel=1e-6)
     assert np.all(np.asarray(depth) < 0.01), np.asarray(depth).ravel()
