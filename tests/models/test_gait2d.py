@@ -12,14 +12,14 @@ import pytest
 casadi = pytest.importorskip("casadi")
 mujoco = pytest.importorskip("mujoco")
 
-from scipy.optimize import brentq, fsolve  # noqa: E402
+from paretogait_plugins.models.gait2d import Gait2D
+from scipy.optimize import brentq, fsolve
 
-from paretogait_plugins.models.gait2d import Gait2D  # noqa: E402
 
-
-@pytest.fixture(scope="module")
-def model(gait2d) -> Gait2D:
-    return gait2d
+@pytest.fixture(scope="module", params=["default", "toes"])
+def model(request, gait2d) -> Gait2D:
+    """Every model test runs for every variant: the default model and ``toes=True``."""
+    return gait2d if request.param == "default" else Gait2D(toes=True)
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +43,8 @@ def test_inverse_dynamics_matches_mj_inverse(model: Gait2D, view) -> None:
     mv = model.mujoco_view()
     m = mv.model
     m_opt_flags = m.opt.disableflags
-    m.opt.disableflags = m_opt_flags | mujoco.mjtDisableBit.mjDSBL_CONTACT | mujoco.mjtDisableBit.mjDSBL_LIMIT
+    m.opt.disableflags = (m_opt_flags | mujoco.mjtDisableBit.mjDSBL_CONTACT | mujoco.mjtDisableBit.mjDSBL_LIMIT
+                          | mujoco.mjtDisableBit.mjDSBL_SPRING | mujoco.mjtDisableBit.mjDSBL_DAMPER)  # the toes' MuJoCo joint spring/damper
     try:
         d = mujoco.MjData(m)
         Q, Qd, Qdd = _random_states(model, 200, seed=1)
@@ -163,10 +164,14 @@ def test_mujoco_applies_the_documented_muscle_model(model: Gait2D, view) -> None
     mv = model.mujoco_view()
     Q, Qd, _ = _random_states(model, 5, seed=4)
     a = np.random.default_rng(5).uniform(0, 1, view.nm)
+    d = mujoco.MjData(mv.model)
     for q, qd in zip(Q, Qd):
         qfrc, F = mv.applied_forces(mv.q_to_qpos(q), mv.qdot_to_qvel(qd), a)
-        tau, tau_m, tau_p, _ = view.joint_torques(q, qd, a, np.zeros(view.na))
-        np.testing.assert_allclose(mv.qvel_to_qdot(qfrc), np.asarray(tau_m + tau_p).ravel(), rtol=1e-12, atol=1e-9)
+        d.qpos[:], d.qvel[:] = mv.q_to_qpos(q), mv.qdot_to_qvel(qd)
+        mujoco.mj_forward(mv.model, d)  # qfrc_passive: MuJoCo joint springs/dampers (toes variant's MTP)
+        _, tau_m, tau_p, _ = view.joint_torques(q, qd, a, np.zeros(view.na))
+        np.testing.assert_allclose(mv.qvel_to_qdot(qfrc + d.qfrc_passive), np.asarray(tau_m + tau_p).ravel(),
+                                   rtol=1e-12, atol=1e-9)
         np.testing.assert_allclose(F, np.asarray(view.muscle_forces(q, qd, a)[0]).ravel(), rtol=1e-12)
 
 
@@ -212,10 +217,14 @@ def test_rigid_drop_comes_to_rest_in_mujoco(model: Gait2D, view) -> None:
     for _ in range(int(3.0 / m.opt.timestep)):
         mujoco.mj_step(m, d)
     assert np.max(np.abs(d.qvel)) < 1e-3, "not at rest"
-    gids = list(mv.sphere_geoms.values())
+    feet = set(model.parameters().feet().values())
+    on_foot = np.array([s.body in feet for s in model.parameters().spheres])
+    gids = [mv.sphere_geoms[s.name] for s in model.parameters().spheres]
     depth = np.array([m.geom_size[g][0] - d.geom_xpos[g][2] for g in gids])
     assert np.all(depth < 0.01), depth
-    assert np.all(depth > 0), "every sphere should carry load"
+    assert np.all(depth[on_foot] > 0), "every sphere of the foot proper should carry load"
+    # toes variant: on three coplanar spheres the rigid body rests on two; the toe touches within 0.5 mm
+    assert np.all(np.abs(depth[~on_foot]) < 5e-4), depth
     cf = mv.contact_forces(d)
     ratio = (cf["grf_r"][1] + cf["grf_l"][1]) / model.weight
     assert abs(ratio - 1.0) < 0.05, ratio
@@ -233,11 +242,17 @@ def test_casadi_contact_balances_body_weight_with_small_penetration(model: Gait2
         f = view.contact(q, zero)[0]
         return np.asarray(view.inverse_dynamics(q, zero, zero, f)).ravel()[[iy, it]]
 
-    x, info, ok, msg = fsolve(residual, [q0[iy], q0[it]], full_output=True)
+    x, _info, ok, msg = fsolve(residual, [q0[iy], q0[it]], full_output=True)
+    if model.toes:
+        # Measured: the pelvis-tilt residual stays at -2.69 N m (the smooth contact's force on a
+        # lifted sphere, (d^2 + cf)^(3/4) (1/2 + 1/2 tanh(300 d)), is not 0 for d < 0, and the toe
+        # sphere has the longest lever).  Strict: the test fails once the toes variant stands.
+        assert ok != 1
+        pytest.xfail("toes variant: no rigid standing equilibrium on three smooth spheres (residual 2.69 N m)")
     assert ok == 1, msg
     q = q0.copy()
     q[iy], q[it] = x
-    f, grf_r, grf_l, _, depth, _ = view.contact(q, zero)
+    _f, grf_r, grf_l, _, depth, _ = view.contact(q, zero)
     total = float(grf_r[1] + grf_l[1])
     assert total == pytest.approx(model.weight, rel=1e-6)
     assert np.all(np.asarray(depth) < 0.01), np.asarray(depth).ravel()
@@ -263,14 +278,15 @@ def test_contact_is_smooth_and_friction_opposes_slip(model: Gait2D, view) -> Non
 def test_mirror_is_an_involution(model: Gait2D) -> None:
     mir = model.mirror
     rng = np.random.default_rng(6)
-    for signal, n in (("q", 12), ("a", 18), ("a_torque", 3), ("e", 18)):
+    nq, nm, na = len(model.coordinate_names()), len(model.muscle_names()), len(model.torque_actuator_names())
+    for signal, n in (("q", nq), ("a", nm), ("a_torque", na), ("e", nm)):
         x = rng.normal(size=n)
         np.testing.assert_array_equal(mir.apply(signal, mir.apply(signal, x)), x)
         P = mir.matrix(signal)
         np.testing.assert_array_equal(P @ P, np.eye(n))
-    q = casadi.SX.sym("q", 12)
+    q = casadi.SX.sym("q", nq)
     twice = casadi.Function("f", [q], [mir.apply("q", mir.apply("q", q))])
-    x = rng.normal(size=12)
+    x = rng.normal(size=nq)
     np.testing.assert_allclose(np.asarray(twice(x)).ravel(), x)
 
 
@@ -282,8 +298,8 @@ def test_mirror_maps_right_stance_to_left_stance(model: Gait2D, view) -> None:
     q[c.index("knee_angle_l")] = -1.2
     q[c.index("arm_flex_r")] = 0.3
     q[c.index("arm_flex_l")] = -0.2
-    qd = np.linspace(-1, 1, 12)
-    a = np.linspace(0.01, 0.9, 18)
+    qd = np.linspace(-1, 1, view.nq)
+    a = np.linspace(0.01, 0.9, view.nm)
     a_t = np.array([0.1, 0.2, -0.3])
     mir = model.mirror
     qm, qdm, am, atm = mir.mirror_state(q, qd, a, a_t)
@@ -336,8 +352,8 @@ def test_invalid_subject_is_an_input_error() -> None:
 def test_metabolic_rate_is_positive_and_grows_with_excitation(model: Gait2D, view) -> None:
     Q, Qd, _ = _random_states(model, 20, seed=7)
     for q, qd in zip(Q, Qd):
-        lo = np.asarray(view.metabolic(q, qd, np.full(18, 0.1), np.full(18, 0.1))[0]).ravel()
-        hi = np.asarray(view.metabolic(q, qd, np.full(18, 0.6), np.full(18, 0.6))[0]).ravel()
+        lo = np.asarray(view.metabolic(q, qd, np.full(view.nm, 0.1), np.full(view.nm, 0.1))[0]).ravel()
+        hi = np.asarray(view.metabolic(q, qd, np.full(view.nm, 0.6), np.full(view.nm, 0.6))[0]).ravel()
         assert np.all(lo > 0) and np.all(hi > 0)
         assert hi.sum() > lo.sum()
 
@@ -372,7 +388,7 @@ def test_reference_maps(model: Gait2D) -> None:
 
 def test_dynamics_residual_is_inverse_dynamics_minus_joint_torques(model: Gait2D, view) -> None:
     Q, Qd, Qdd = _random_states(model, 3, seed=8)
-    a = np.full(18, 0.2)
+    a = np.full(view.nm, 0.2)
     at = np.array([0.1, -0.2, 0.3])
     for q, qd, qdd in zip(Q, Qd, Qdd):
         f = view.contact(q, qd)[0]
@@ -387,7 +403,9 @@ def test_plugin_rules(model: Gait2D) -> None:
     model.casadi_view()
     clone = pickle.loads(pickle.dumps(model))
     assert not hasattr(clone, "casadi_view_")
-    assert clone.get_params() == {"body_mass": 75.0, "height": 1.75, "parameter_file": None, "name_prefix": ""}
+    assert clone.get_params() == {
+        "body_mass": 75.0, "height": 1.75, "parameter_file": None, "name_prefix": "", "toes": model.toes,
+    }
     assert model.capabilities == frozenset({"casadi", "mujoco"})
 
 
@@ -399,3 +417,121 @@ def test_import_is_light() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]
+
+
+# ------------------------------------------------------------- toes variant
+@pytest.fixture(scope="module")
+def toes() -> Gait2D:
+    return Gait2D(toes=True)
+
+
+def test_default_model_has_no_toes(gait2d) -> None:
+    assert len(gait2d.coordinate_names()) == 12 and not gait2d.toes
+    assert not any(b.name.startswith("toes") for b in gait2d.parameters().bodies)
+    assert "subtree1" not in gait2d.mjcf() and 'body1="foot_r"' in gait2d.mjcf()
+
+
+def test_toes_add_one_joint_segment_and_sphere_per_foot(gait2d, toes: Gait2D) -> None:
+    c = toes.coordinate_names()
+    assert c == gait2d.coordinate_names() + ["mtp_angle_r", "mtp_angle_l"]
+    P = toes.parameters()
+    assert P.body("toes_r").parent == "foot_r" and P.body("toes_r").coordinate == "mtp_angle_r"
+    assert [s.name for s in P.spheres] == ["heel_r", "ball_r", "toe_r", "heel_l", "ball_l", "toe_l"]
+    assert P.feet() == {"r": "foot_r", "l": "foot_l"}
+    lay = toes.layout()
+    assert [s.coordinates["mtp"] for s in lay.sides] == ["mtp_angle_r", "mtp_angle_l"]
+    mir = toes.mirror
+    assert c[mir.q_perm[c.index("mtp_angle_r")]] == "mtp_angle_l"
+    assert 'subtree1="foot_r"' in toes.mjcf()
+    # toe share of the foot mass: 2D_gait.osim toes / (talus + calcn + toes)
+    foot = gait2d.parameters().body("foot_r").mass
+    assert P.body("toes_r").mass == pytest.approx(foot * 0.17866389231100799 / 1.292220007822829)
+
+
+def test_straight_toes_move_as_the_default_foot(gait2d, toes: Gait2D) -> None:
+    """At q_mtp = 0 foot + toes have the default foot's mass, COM and inertia: same mass matrix and bias."""
+    vd, vt = gait2d.casadi_view(), toes.casadi_view()
+    Q, Qd, _ = _random_states(gait2d, 5, seed=11)
+    for q, qd in zip(Q, Qd):
+        qt, qdt = np.r_[q, 0.0, 0.0], np.r_[qd, 0.0, 0.0]
+        np.testing.assert_allclose(np.asarray(vt.mass_matrix(qt))[:12, :12], np.asarray(vd.mass_matrix(q)),
+                                   rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(np.asarray(vt.bias_forces(qt, qdt)).ravel()[:12],
+                                   np.asarray(vd.bias_forces(q, qd)).ravel(), rtol=1e-10, atol=1e-9)
+        np.testing.assert_allclose(np.asarray(vt.kinematics(qt)[0]), np.asarray(vd.kinematics(q)[0]), atol=1e-14)
+    # bending the toes changes the dynamics (the joint is real)
+    qt = np.r_[Q[0], 0.5, 0.0]
+    assert not np.allclose(np.asarray(vt.mass_matrix(qt))[:12, :12], np.asarray(vd.mass_matrix(Q[0])), rtol=1e-6)
+
+
+def test_mtp_passive_torque_is_the_cited_spring_damper_and_limit(toes: Gait2D) -> None:
+    view = toes.casadi_view()
+    i = toes.coordinate_names().index("mtp_angle_r")
+    for qm, qdm in ((0.0, 0.0), (0.3, 1.0), (0.8, -2.0), (1.1, 0.5)):
+        q, qd = np.zeros(view.nq), np.zeros(view.nq)
+        q[i], qd[i] = qm, qdm
+        limit = -0.9 * np.exp(14.87 * (qm - 1.1345)) + 0.18 * np.exp(-70.08 * qm)
+        expected = limit - 25.0 * qm - 2.0 * qdm
+        assert float(view.passive_torques(q, qd)[i]) == pytest.approx(expected, rel=1e-12)
+    # the MuJoCo view applies the same passive torque: the limit torque through qfrc_applied,
+    # spring and damper as MuJoCo joint stiffness/damping (qfrc_passive)
+    mv = toes.mujoco_view()
+    q[i], qd[i] = 0.4, 0.7
+    qfrc, _ = mv.applied_forces(mv.q_to_qpos(q), mv.qdot_to_qvel(qd), np.zeros(view.nm))
+    d = mujoco.MjData(mv.model)
+    d.qpos[:], d.qvel[:] = mv.q_to_qpos(q), mv.qdot_to_qvel(qd)
+    mujoco.mj_forward(mv.model, d)
+    passive = mv.qvel_to_qdot(d.qfrc_passive)[i]
+    assert passive == pytest.approx(-25.0 * 0.4 - 2.0 * 0.7, rel=1e-12)
+    assert mv.qvel_to_qdot(qfrc)[i] + passive == pytest.approx(float(view.passive_torques(q, qd)[i]), rel=1e-12)
+
+
+def test_toes_forward_simulation_is_stable(toes: Gait2D) -> None:
+    """A free fall onto the ground with relaxed muscles at 1 ms: no MuJoCo instability.
+
+    With the MTP damping (2 N m s/rad) applied explicitly through qfrc_applied this blew up
+    after 4 ms (toe inertia about the MTP joint 2.2e-4 kg m^2: dt d / I = 9 > 2)."""
+    view = toes.casadi_view()
+    sim = toes.mujoco_view().simulator()
+    q = _rigid_standing_pose(toes, view)
+    q[toes.coordinate_names().index("pelvis_ty")] += 0.02
+    sim.reset(q)
+    e = np.zeros(view.nm)
+    for _ in range(300):
+        sim.step(e, np.zeros(view.na))
+    assert np.all(np.isfinite(sim.q)) and np.max(np.abs(sim.qdot)) < 50.0, sim.qdot
+    assert sim.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number == 0
+
+
+def test_toe_contact_counts_in_the_foot_sensor(toes: Gait2D) -> None:
+    view = toes.casadi_view()
+    q0 = _rigid_standing_pose(toes, view)
+    c = toes.coordinate_names()
+    locked = {name: float(q0[i]) for i, name in enumerate(c) if not name.startswith("pelvis")}
+    mv = toes.mujoco_view(locked=locked)
+    m, d = mv.model, mujoco.MjData(mv.model)
+    q = q0.copy()
+    q[c.index("pelvis_tilt")] -= 0.15  # lean forward: the body stands on balls and toes
+    d.qpos[:] = mv.q_to_qpos(q)
+    for _ in range(int(0.5 / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+    cf = mv.contact_forces(d)
+    assert cf["toe_r"][1] > 1.0, cf
+    sensor = d.sensordata[mv.contact_sensors[0] : mv.contact_sensors[0] + 3]
+    # the sensor gives the force in the world frame (MuJoCo z = our y)
+    assert abs(sensor[2]) == pytest.approx(cf["grf_r"][1], rel=1e-6)
+
+
+def test_bad_toes_setting_is_an_input_error() -> None:
+    from paretogait.errors import InputError
+
+    with pytest.raises(InputError, match="toes"):
+        Gait2D(toes="yes").parameters()
+
+
+def test_walking_toes_study_builds_the_toes_variant() -> None:
+    from paretogait import load_study_file, paths
+    from paretogait.runner import build_study
+
+    built = build_study(load_study_file(paths.project_root() / "studies" / "walking_toes.toml"))
+    assert built.model.toes is True and "mtp_angle_r" in built.model.coordinate_names()
