@@ -112,6 +112,9 @@ def check_contract(model: GaitModel, *, seed: int = 0, rtol: float = 1e-9) -> No
     assert isinstance(step, ForwardStep)
     check_forward_step(step)
     assert model.forward_step() is step, "the model's forward step is its forward view's"
+    import mujoco
+
+    data = mujoco.MjData(fv.model)
     rng = np.random.default_rng(seed)
     lo, hi = lay.bounds()
     for _ in range(5):
@@ -119,6 +122,12 @@ def check_contract(model: GaitModel, *, seed: int = 0, rtol: float = 1e-9) -> No
         qd = rng.uniform(-2.0, 2.0, lay.nq)
         a = rng.uniform(0.01, 1.0, lay.nm)
         e = rng.uniform(0.0, 1.0, lay.nm)
+        # what MuJoCo itself applies (joint springs and dampers it integrates, e.g. the
+        # toes variant's MTP joint): with the forward step's forces it makes the CasADi
+        # view's joint torques, so no passive term is missing or counted twice
+        data.qpos[:], data.qvel[:] = fv.q_to_qpos(q), fv.qdot_to_qvel(qd)
+        mujoco.mj_forward(fv.model, data)
+        passive = fv.qvel_to_qdot(data.qfrc_passive)
         np.testing.assert_allclose(fv.qpos_to_q(fv.q_to_qpos(q)), q, rtol=0, atol=0)
         np.testing.assert_allclose(fv.qvel_to_qdot(fv.qdot_to_qvel(qd)), qd, rtol=0, atol=0)
         tau = np.asarray(fns["joint_torques"](q=q, qdot=qd, a=a, a_torque=np.zeros(lay.na))["tau"]).ravel()
@@ -127,8 +136,8 @@ def check_contract(model: GaitModel, *, seed: int = 0, rtol: float = 1e-9) -> No
         adot = np.asarray(fns["activation_dynamics"](e=e, a=a)["adot"]).ravel()
         got = step.forces(q=q, qdot=qd, a=a)
         scale = max(1.0, float(np.abs(tau).max()))
-        np.testing.assert_allclose(got["tau_applied"], tau, rtol=rtol, atol=rtol * scale,
-                                   err_msg="forward step tau_applied")
+        np.testing.assert_allclose(got["tau_applied"] + passive, tau, rtol=rtol, atol=rtol * scale,
+                                   err_msg="forward step tau_applied + MuJoCo's passive forces")
         np.testing.assert_allclose(got["F"], F, rtol=rtol, atol=rtol * max(1.0, float(np.abs(F).max())),
                                    err_msg="forward step F")
         np.testing.assert_allclose(got["lMtilde"], lM, rtol=rtol, atol=rtol, err_msg="forward step lMtilde")

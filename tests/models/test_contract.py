@@ -46,20 +46,6 @@ def model(request):
 
 
 def test_gait2d_and_its_renamed_variant_fulfil_the_contract(model) -> None:
-    if model.toes:
-        # The hand-written compiled forces (models/gait2d/compiled.py, replaced by forces generated
-        # from the CasADi view in the `forward` branch of issue 11) omit the MTP joint's linear
-        # spring (-25 N m/rad q): check_contract's "compiled tau_applied" differs on mtp_angle_r/l.
-        # Strict: passes (and this branch must go) once the forward simulation's forces are generated.
-        import importlib.util
-        import inspect
-
-        spec = importlib.util.find_spec("paretogait_plugins.models.gait2d.compiled")
-        hand_written = spec is not None and "stiffness" not in inspect.getsource(importlib.import_module(spec.name))
-        if hand_written:
-            with pytest.raises(AssertionError, match="compiled tau_applied"):
-                check_contract(model)
-            pytest.xfail("compiled.py lacks the MTP spring (forces not yet generated from the CasADi view)")
     check_contract(model)
     lay = model.layout()
     assert all(c.startswith(model.name_prefix) for c in lay.coordinate_names)

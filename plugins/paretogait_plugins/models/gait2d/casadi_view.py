@@ -52,6 +52,7 @@ Functions (inputs -> outputs):
 
 from __future__ import annotations
 
+import itertools
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -194,7 +195,7 @@ def build_casadi_view(params: Parameters) -> CasadiView:
     def path_length(path: Any) -> Any:
         pts = [local.path_point(p) for p in path]
         length = 0
-        for p0, p1 in zip(pts[:-1], pts[1:]):
+        for p0, p1 in itertools.pairwise(pts):
             d = p1 - p0
             length = length + ca.sqrt(d[0] ** 2 + d[1] ** 2)
         return length

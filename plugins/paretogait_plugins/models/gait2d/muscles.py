@@ -29,11 +29,11 @@ from __future__ import annotations
 from typing import Any
 
 __all__ = [
-    "active_force_length",
-    "passive_force_length",
-    "force_velocity",
-    "tendon_force_length",
     "activation_rate",
+    "active_force_length",
+    "force_velocity",
+    "passive_force_length",
+    "tendon_force_length",
 ]
 
 # De Groote 2016, supplementary material (Gaussian sums, etc.).

@@ -19,6 +19,7 @@ force the joints (and, for the pelvis, a residual) must supply; with
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -51,7 +52,7 @@ def neutral_path_length(points: Sequence[PathPoint], joints: Mapping[str, np.nda
         else:
             local = np.asarray(p.pos, float)
         world.append(origin + local)
-    return float(sum(np.linalg.norm(b - a) for a, b in zip(world[:-1], world[1:])))
+    return float(sum(np.linalg.norm(b - a) for a, b in itertools.pairwise(world)))
 
 
 def _rot(ca: Any, theta: Any, p: Any) -> Any:
