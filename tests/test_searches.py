@@ -144,9 +144,11 @@ def test_nsga2_needs_two_deviation_terms() -> None:
     [
         ('name = "pattern_search"\ninitial_weights = [0.5, 0.5, 0.5]', "must sum to 1"),
         ('name = "pattern_search"\ninitial_weights = [1.2, -0.1, -0.1]', "must be >= 0"),
-        ('name = "pattern_search"\nmax_evaluations = 0', "max_evaluations must be an integer >= 1"),
-        ('name = "cmaes"\nmax_evaluations = -3', "max_evaluations must be an integer >= 1"),
-        ('name = "cmaes"\npopsize = 1', "popsize must be an integer >= 2"),
+        ('name = "pattern_search"\nmax_evaluations = 0', "search.max_evaluations: must be >= 1; got 0"),
+        ('name = "cmaes"\nmax_evaluations = -3', "search.max_evaluations: must be >= 1; got -3"),
+        ('name = "cmaes"\npopsize = 1', "search.popsize: must be >= 2; got 1"),
+        ('name = "nsga2"\npop_size = 2', "search.pop_size: must be >= 4; got 2"),
+        ('name = "pattern_search"\ncontraction = 1.5', "search.contraction: must be < 1 (the limit); got 1.5"),
         ('name = "nsga2"', "needs at least 2"),
     ],
 )

@@ -37,9 +37,10 @@ Example::
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
+from pydantic import Field
 
 from paretogait.errors import InputError
 from paretogait.interfaces import Search, check_weights
@@ -75,9 +76,12 @@ class CmaEs(Search):
 
     needs_fitness = True
 
-    def __init__(self, *, initial_weights: list[float] | None = None, sigma0: float = 0.5,
-                 popsize: int = 6, max_evaluations: int = 120, tol_fun: float = 1e-3,
-                 tol_x: float = 1e-3) -> None:
+    def __init__(self, *, initial_weights: list[float] | None = None,
+                 sigma0: Annotated[float, Field(gt=0)] = 0.5,
+                 popsize: Annotated[int, Field(ge=2)] = 6,
+                 max_evaluations: Annotated[int, Field(ge=1)] = 120,
+                 tol_fun: Annotated[float, Field(ge=0)] = 1e-3,
+                 tol_x: Annotated[float, Field(ge=0)] = 1e-3) -> None:
         self.initial_weights = initial_weights
         self.sigma0 = sigma0
         self.popsize = popsize
@@ -96,16 +100,6 @@ class CmaEs(Search):
     def _start(self, n_obj: int, seed: int) -> None:
         import cma
 
-        if not isinstance(self.popsize, int) or self.popsize < 2:
-            raise InputError(f"search.popsize must be an integer >= 2; got {self.popsize!r}")
-        if not isinstance(self.max_evaluations, int) or self.max_evaluations < 1:
-            raise InputError(
-                f"search.max_evaluations must be an integer >= 1; got {self.max_evaluations!r}"
-            )
-        if not self.sigma0 > 0:
-            raise InputError(f"search.sigma0 must be > 0; got {self.sigma0!r}")
-        if not (self.tol_fun >= 0 and self.tol_x >= 0):
-            raise InputError("search.tol_fun and search.tol_x must be >= 0")
         if n_obj < 2:
             raise InputError("search 'cmaes' needs at least two objectives to weigh")
         if self.initial_weights is None or len(self.initial_weights) == 0:

@@ -36,9 +36,10 @@ Example::
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
+from pydantic import Field
 
 from paretogait.errors import InputError
 from paretogait.interfaces import Search
@@ -69,7 +70,8 @@ class Nsga2(Search):
     n_fit = "any"
     min_fit = 2
 
-    def __init__(self, *, pop_size: int = 12, max_evaluations: int = 96) -> None:
+    def __init__(self, *, pop_size: Annotated[int, Field(ge=4)] = 12,
+                 max_evaluations: Annotated[int, Field(ge=1)] = 96) -> None:
         self.pop_size = pop_size
         self.max_evaluations = max_evaluations
 
@@ -86,12 +88,6 @@ class Nsga2(Search):
         from pymoo.core.problem import Problem
         from pymoo.core.repair import Repair
 
-        if not isinstance(self.pop_size, int) or self.pop_size < 4:
-            raise InputError(f"search.pop_size must be an integer >= 4; got {self.pop_size!r}")
-        if not isinstance(self.max_evaluations, int) or self.max_evaluations < 1:
-            raise InputError(
-                f"search.max_evaluations must be an integer >= 1; got {self.max_evaluations!r}"
-            )
         if n_obj < 2:
             raise InputError("search 'nsga2' needs at least two objectives to weigh")
 

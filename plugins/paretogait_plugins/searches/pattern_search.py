@@ -38,7 +38,10 @@ Example::
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import numpy as np
+from pydantic import Field
 
 from paretogait.errors import InputError
 from paretogait.interfaces import Search, check_weights
@@ -80,10 +83,14 @@ class PatternSearch(Search):
 
     needs_fitness = True
 
-    def __init__(self, *, initial_weights: list[float] | None = None, initial_mesh: float = 0.125,
-                 expansion: float = 2.0, contraction: float = 0.5, max_mesh: float = 0.5,
-                 mesh_tol: float = 0.01, function_tol: float = 1e-3,
-                 max_evaluations: int = 100) -> None:
+    def __init__(self, *, initial_weights: list[float] | None = None,
+                 initial_mesh: Annotated[float, Field(gt=0)] = 0.125,
+                 expansion: Annotated[float, Field(ge=1)] = 2.0,
+                 contraction: Annotated[float, Field(gt=0, lt=1)] = 0.5,
+                 max_mesh: Annotated[float, Field(gt=0)] = 0.5,
+                 mesh_tol: Annotated[float, Field(gt=0)] = 0.01,
+                 function_tol: Annotated[float, Field(ge=0)] = 1e-3,
+                 max_evaluations: Annotated[int, Field(ge=1)] = 100) -> None:
         self.initial_weights = initial_weights
         self.initial_mesh = initial_mesh
         self.expansion = expansion
@@ -98,20 +105,8 @@ class PatternSearch(Search):
         return {"max_evaluations": 40, "initial_mesh": 0.25}
 
     def _check_settings(self) -> None:
-        if not isinstance(self.max_evaluations, int) or self.max_evaluations < 1:
-            raise InputError(
-                f"search.max_evaluations must be an integer >= 1; got {self.max_evaluations!r}"
-            )
-        for name in ("initial_mesh", "max_mesh", "mesh_tol"):
-            v = getattr(self, name)
-            if not v > 0:
-                raise InputError(f"search.{name} must be > 0; got {v!r}")
-        if not self.function_tol >= 0:
-            raise InputError(f"search.function_tol must be >= 0; got {self.function_tol!r}")
-        if not self.expansion >= 1:
-            raise InputError(f"search.expansion must be >= 1; got {self.expansion!r}")
-        if not 0 < self.contraction < 1:
-            raise InputError(f"search.contraction must be in (0, 1); got {self.contraction!r}")
+        # each setting's own range is declared in the signature (checked with the study file);
+        # what relates two settings is checked here
         if self.initial_mesh > self.max_mesh:
             raise InputError(
                 f"search.initial_mesh ({self.initial_mesh}) must be <= max_mesh ({self.max_mesh})"
