@@ -70,6 +70,10 @@ class RmsSd(Metric):
     def check_reference(self, reference: Reference, model: Model) -> None:
         """Check, before any solve, that ``reference`` has every quantity with an SD
         and that ``model`` maps each onto one of its signals (errors name both)."""
+        model_curves(self._with_sd(reference), model)
+
+    def _with_sd(self, reference: Reference) -> Reference:
+        """The metric's quantities of ``reference``; each must have an SD."""
         names = list(self.quantities)
         ref = reference.select(names)
         no_sd = [q for q in names if not ref.get(q).has_sd]
@@ -79,7 +83,7 @@ class RmsSd(Metric):
                 f"{reference.source} has none (OpenSim .sto/.mot files hold means only; use a "
                 f"tidy CSV with an sd column)"
             )
-        model_curves(ref, model)
+        return ref
 
     def _evaluate(self, trajectory: Trajectory, reference: Any, model: Model) -> float:
         figures = self._figures(trajectory, reference, model)
@@ -103,14 +107,7 @@ class RmsSd(Metric):
                 "metric rms_sd needs the trajectory's full cycle (trajectory.percent and .cycle); "
                 "it has none"
             )
-        ref = reference.select(names)
-        no_sd = [q for q in names if not ref.get(q).has_sd]
-        if no_sd:
-            raise ReferenceError_(
-                f"metric rms_sd needs the SD of {', '.join(no_sd)}, but reference "
-                f"{reference.source} has none (OpenSim .sto/.mot files hold means only; use a "
-                f"tidy CSV with an sd column)"
-            )
+        ref = self._with_sd(reference)
         resampled = ref.resample(trajectory.percent)
         curves = model_curves(resampled, model)
         out: dict[str, dict[str, float]] = {}
