@@ -317,3 +317,18 @@ def test_study_check_says_what_it_would_do(tmp_path: Path) -> None:
     assert f"study file: {out} (would be created)" in lines
     assert not out.exists()
     np.testing.assert_equal(len(lines), 7)
+
+
+@pytest.mark.parametrize(("mesh", "fragment"), [
+    ("1000000000", "solver.mesh_intervals: must be <= 2000 (the limit); got 1000000000"),
+    ("1", "solver.mesh_intervals: must be >= 2; got 1"),
+])
+def test_collocation_mesh_size_is_limited_before_anything_is_built(tmp_path: Path, mesh: str,
+                                                                    fragment: str) -> None:
+    text = (paths.project_root() / "studies" / "walking_collocation.toml").read_text(encoding="utf-8")
+    assert "mesh_intervals = 50" in text
+    study = tmp_path / "w.toml"
+    study.write_text(text.replace("mesh_intervals = 50", f"mesh_intervals = {mesh}")
+                     .replace("{data}", str(paths.data_dir())), encoding="utf-8")
+    refused(invoke("study", "check", study), fragment)
+    run_refused(tmp_path, study, fragment)

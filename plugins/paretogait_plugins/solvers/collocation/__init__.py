@@ -15,9 +15,10 @@ weights reuses its primal and dual solution.
 from __future__ import annotations
 
 import math
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
+from pydantic import Field
 
 from paretogait.cache import worker_cache
 from paretogait.errors import InputError
@@ -32,6 +33,10 @@ __all__ = ["Collocation"]
 
 _SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
+
+#: Largest mesh (a half cycle of 2000 intervals is about 170,000 NLP variables for gait2d;
+#: the limit keeps a typo from allocating until the machine gives out).
+MAX_MESH_INTERVALS = 2000
 
 class Collocation(Solver):
     """Direct-collocation predictive gait (CasADi + IPOPT).
@@ -68,7 +73,8 @@ class Collocation(Solver):
 
     requires = frozenset({"casadi"})
 
-    def __init__(self, *, speed: float = 1.33, mesh_intervals: int = 50,
+    def __init__(self, *, speed: float = 1.33,
+                 mesh_intervals: Annotated[int, Field(ge=2, le=MAX_MESH_INTERVALS)] = 50,
                  scheme: Literal["trapezoidal", "hermite_simpson"] = "trapezoidal",
                  duration: list[float] | None = None,
                  guess: Literal["auto", "standing", "random", "reference"] = "auto",
@@ -80,10 +86,6 @@ class Collocation(Solver):
                  print_level: int = 0) -> None:
         if not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
             raise InputError(f"The 'speed' parameter of collocation must be > 0 m/s; got {speed}")
-        if mesh_intervals < 2:
-            raise InputError(
-                f"The 'mesh_intervals' parameter of collocation must be >= 2; got {mesh_intervals}"
-            )
         if scheme not in SCHEMES:
             raise InputError(f"The 'scheme' parameter of collocation must be one of {SCHEMES}; "
                              f"got {scheme!r}")
