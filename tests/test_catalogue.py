@@ -16,28 +16,12 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-from typer.testing import CliRunner
 
 from paretogait import paths
-from paretogait.cli import app
+from paretogait.testing.cli import assert_user_error as refused
+from paretogait.testing.cli import invoke
 
 QUICKSTART = (paths.project_root() / "studies" / "quickstart.toml").read_text(encoding="utf-8")
-runner = CliRunner()
-
-
-def invoke(*args: object):
-    return runner.invoke(app, [str(a) for a in args])
-
-
-def refused(result, *fragments: str) -> str:
-    assert result.exit_code == 2, result.output
-    err = result.stderr
-    assert err.startswith("error: "), err
-    assert err.strip().count("\n") == 0, f"not one line: {err!r}"
-    assert "Traceback" not in result.output
-    for frag in fragments:
-        assert frag in err, (frag, err)
-    return err
 
 
 def quickstart(tmp_path: Path, *edits: tuple[str, str], extra: str = "",

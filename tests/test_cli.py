@@ -7,25 +7,8 @@ from pathlib import Path
 
 import h5py
 import pytest
-from typer.testing import CliRunner
 
-from paretogait.cli import app
-
-runner = CliRunner()
-
-
-def invoke(*args: str):
-    return runner.invoke(app, [str(a) for a in args])
-
-
-def assert_user_error(result, *fragments: str) -> None:
-    assert result.exit_code == 2, result.output
-    err = result.stderr
-    assert err.startswith("error: "), err
-    assert err.strip().count("\n") == 0, f"not one line: {err!r}"
-    assert "Traceback" not in result.output
-    for frag in fragments:
-        assert frag in err, (frag, err)
+from paretogait.testing.cli import assert_user_error, invoke
 
 
 @pytest.mark.parametrize("cmd", [[], ["plugins"], ["study"], ["plugins", "list"],
