@@ -27,13 +27,52 @@ from .parameters import (
     torque_actuator_names_from,
 )
 
-__all__ = ["Gait2D", "default_parameter_file"]
+__all__ = ["Gait2D", "default_parameter_file", "planar_signals"]
 
 
 def default_parameter_file() -> Path:
     from paretogait.paths import models_dir
 
     return models_dir() / "gait2d" / "parameters.toml"
+
+
+def planar_signals(q: tuple[str, ...], mus: tuple[str, ...], act: tuple[str, ...],
+                   arms: tuple[str, ...] = ()) -> dict[str, SignalInfo]:
+    """The signals of a planar model built by gait2d's views (``q`` starts with the two
+    base translations); the ``*_arms`` signals only when the model has arm actuators."""
+    qu = ["m" if c in q[:2] else "rad" for c in q]
+    grf = ("Fx", "Fy")
+    S = SignalInfo
+    out = [
+        S("q", "rad|m", q, f"generalized coordinates ({', '.join(f'{c} [{u}]' for c, u in zip(q, qu))})"),
+        S("qdot", "rad/s|m/s", q, "generalized velocities"),
+        S("qddot", "rad/s^2|m/s^2", q, "generalized accelerations (a control in implicit collocation)"),
+        S("a", "1", mus, "muscle activations in [0, 1]"),
+        S("e", "1", mus, "muscle excitations in [0, 1]"),
+        S("adot", "1/s", mus, "time derivative of the muscle activations"),
+        S("a_torque", "1", act, "torque-actuator activations in [-1, 1] (torque = max_torque * a)"),
+        S("e_torque", "1", act, "torque-actuator excitations in [-1, 1]"),
+    ]
+    if arms:
+        out += [
+            S("a_arms", "1", arms, "arm torque-actuator activations (subset of a_torque)"),
+            S("e_arms", "1", arms, "arm torque-actuator excitations (subset of e_torque)"),
+        ]
+    out += [
+        S("F_muscle", "N", mus, "musculotendon (tendon) forces"),
+        S("lMtilde", "1", mus, "fibre lengths normalised by the optimal fibre length"),
+        S("vM", "m/s", mus, "fibre velocities (positive = lengthening)"),
+        S("vMtilde", "1", mus, "fibre velocities normalised by v_max * l_opt"),
+        S("tau", "N*m|N", q, "net joint torques: muscle + passive + torque actuators (0 on the pelvis)"),
+        S("tau_muscle", "N*m", q, "muscle joint torques R^T F"),
+        S("tau_passive", "N*m", q, "passive joint torques (range-of-motion limits and damping)"),
+        S("tau_actuator", "N*m", q, "torque-actuator joint torques"),
+        S("grf_r", "N", grf, "ground reaction force on the right foot [forward, vertical]"),
+        S("grf_l", "N", grf, "ground reaction force on the left foot [forward, vertical]"),
+        S("edot", "W", mus, "metabolic energy rate per muscle (Bhargava et al. 2004, smooth)"),
+        S("com", "m", ("x", "y"), "whole-body centre of mass"),
+    ]
+    return {s.name: s for s in out}
 
 
 class Gait2D(GaitModel):
@@ -244,38 +283,8 @@ class Gait2D(GaitModel):
 
     # ------------------------------------------------------------ signals
     def _signals(self) -> dict[str, SignalInfo]:
-        q = tuple(self.coordinate_names())
-        qu = ["m" if c in q[:2] else "rad" for c in q]  # the pelvis translations come first
-        mus = tuple(self.muscle_names())
-        act = tuple(self.torque_actuator_names())
-        arms = tuple(self.arm_actuator_names())
-        grf = ("Fx", "Fy")
-        S = SignalInfo
-        out = [
-            S("q", "rad|m", q, f"generalized coordinates ({', '.join(f'{c} [{u}]' for c, u in zip(q, qu))})"),
-            S("qdot", "rad/s|m/s", q, "generalized velocities"),
-            S("qddot", "rad/s^2|m/s^2", q, "generalized accelerations (a control in implicit collocation)"),
-            S("a", "1", mus, "muscle activations in [0, 1]"),
-            S("e", "1", mus, "muscle excitations in [0, 1]"),
-            S("adot", "1/s", mus, "time derivative of the muscle activations"),
-            S("a_torque", "1", act, "torque-actuator activations in [-1, 1] (torque = max_torque * a)"),
-            S("e_torque", "1", act, "torque-actuator excitations in [-1, 1]"),
-            S("a_arms", "1", arms, "arm torque-actuator activations (subset of a_torque)"),
-            S("e_arms", "1", arms, "arm torque-actuator excitations (subset of e_torque)"),
-            S("F_muscle", "N", mus, "musculotendon (tendon) forces"),
-            S("lMtilde", "1", mus, "fibre lengths normalised by the optimal fibre length"),
-            S("vM", "m/s", mus, "fibre velocities (positive = lengthening)"),
-            S("vMtilde", "1", mus, "fibre velocities normalised by v_max * l_opt"),
-            S("tau", "N*m|N", q, "net joint torques: muscle + passive + torque actuators (0 on the pelvis)"),
-            S("tau_muscle", "N*m", q, "muscle joint torques R^T F"),
-            S("tau_passive", "N*m", q, "passive joint torques (range-of-motion limits and damping)"),
-            S("tau_actuator", "N*m", q, "torque-actuator joint torques"),
-            S("grf_r", "N", grf, "ground reaction force on the right foot [forward, vertical]"),
-            S("grf_l", "N", grf, "ground reaction force on the left foot [forward, vertical]"),
-            S("edot", "W", mus, "metabolic energy rate per muscle (Bhargava et al. 2004, smooth)"),
-            S("com", "m", ("x", "y"), "whole-body centre of mass"),
-        ]
-        return {s.name: s for s in out}
+        return planar_signals(tuple(self.coordinate_names()), tuple(self.muscle_names()),
+                              tuple(self.torque_actuator_names()), tuple(self.arm_actuator_names()))
 
     def reference_maps(self) -> dict[str, ReferenceMap]:
         deg = math.pi / 180.0

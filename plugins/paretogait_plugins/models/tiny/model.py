@@ -244,35 +244,11 @@ class Tiny(GaitModel):
 
     # ------------------------------------------------------------ signals
     def _signals(self) -> dict[str, SignalInfo]:
+        from paretogait_plugins.models.gait2d.model import planar_signals
+
         P = self.parameters()
-        q = tuple(P.coordinates)
-        mus = tuple(m.name for m in P.muscles)
-        act = tuple(a.name for a in P.torque_actuators)
-        grf = ("Fx", "Fy")
-        S = SignalInfo
-        out = [
-            S("q", "rad|m", q, "generalized coordinates (base_x, base_y in m)"),
-            S("qdot", "rad/s|m/s", q, "generalized velocities"),
-            S("qddot", "rad/s^2|m/s^2", q, "generalized accelerations"),
-            S("a", "1", mus, "muscle activations"),
-            S("e", "1", mus, "muscle excitations"),
-            S("adot", "1/s", mus, "activation rates"),
-            S("a_torque", "1", act, "torque-actuator activations"),
-            S("e_torque", "1", act, "torque-actuator excitations"),
-            S("F_muscle", "N", mus, "musculotendon forces"),
-            S("lMtilde", "1", mus, "normalised fibre lengths"),
-            S("vM", "m/s", mus, "fibre velocities"),
-            S("vMtilde", "1", mus, "normalised fibre velocities"),
-            S("tau", "N*m|N", q, "net joint torques"),
-            S("tau_muscle", "N*m", q, "muscle joint torques"),
-            S("tau_passive", "N*m", q, "passive joint torques"),
-            S("tau_actuator", "N*m", q, "torque-actuator joint torques"),
-            S("grf_r", "N", grf, "ground reaction force on the right foot [forward, vertical]"),
-            S("grf_l", "N", grf, "ground reaction force on the left foot [forward, vertical]"),
-            S("edot", "W", mus, "metabolic energy rate per muscle (Bhargava et al. 2004, smooth)"),
-            S("com", "m", ("x", "y"), "whole-body centre of mass"),
-        ]
-        return {s.name: s for s in out}
+        return planar_signals(tuple(P.coordinates), tuple(m.name for m in P.muscles),
+                              tuple(a.name for a in P.torque_actuators))
 
     def reference_maps(self) -> dict[str, ReferenceMap]:
         deg = math.pi / 180.0
