@@ -457,38 +457,40 @@ class Study:
         t0 = time.perf_counter()
         b = self.built
         spec = self.spec
-        store = self._open_store()
-        try:
-            cols = store.read_columns()
-            done: dict[tuple[Any, ...], Evaluation] = {}
-            # slim results from the columns (one bulk read); warm-start solutions are
-            # read from the file only for the evaluation a new solve starts from
-            for row in range(len(cols["eval_id"])):
-                ev = Evaluation(
-                    eval_id=int(cols["eval_id"][row]), w=np.asarray(cols["w"][row]),
-                    result=_slim_result(cols, row), deviations=np.asarray(cols["deviations"][row]),
-                    role=str(cols["role"][row]), worker=str(cols["worker"][row]),
-                    seed=int(cols["seed"][row]),
-                )
-                done[weight_key(ev.w, ev.role)] = ev
-            self._store = store
-            next_id = int(cols["eval_id"].max()) + 1 if len(cols["eval_id"]) else 0
-            n_new = {"search": 0, "anchor": 0}
-            reporter = _Reporter(progress, spec.study.name)
+        # The executor first: a Dask scheduler that cannot be reached is an error
+        # before the study file is created or opened.
+        with make_executor(spec.executor) as (executor, n_workers):
+            store = self._open_store()
+            try:
+                cols = store.read_columns()
+                done: dict[tuple[Any, ...], Evaluation] = {}
+                # slim results from the columns (one bulk read); warm-start solutions are
+                # read from the file only for the evaluation a new solve starts from
+                for row in range(len(cols["eval_id"])):
+                    ev = Evaluation(
+                        eval_id=int(cols["eval_id"][row]), w=np.asarray(cols["w"][row]),
+                        result=_slim_result(cols, row), deviations=np.asarray(cols["deviations"][row]),
+                        role=str(cols["role"][row]), worker=str(cols["worker"][row]),
+                        seed=int(cols["seed"][row]),
+                    )
+                    done[weight_key(ev.w, ev.role)] = ev
+                self._store = store
+                next_id = int(cols["eval_id"].max()) + 1 if len(cols["eval_id"]) else 0
+                n_new = {"search": 0, "anchor": 0}
+                reporter = _Reporter(progress, spec.study.name)
 
-            def store_one(ev: Evaluation) -> None:
-                store.append(ev, store_trajectory=spec.storage.trajectories)
-                # keep the runner's memory small: the solution is read back from the
-                # file when a new solve is warm-started from it
-                ev.result.trajectory = None
-                ev.result.solution = {}
-                done[weight_key(ev.w, ev.role)] = ev
-                n_new[ev.role] = n_new.get(ev.role, 0) + 1
-                reporter.stored(ev, store.n_committed)
-                if on_stored is not None:
-                    on_stored(ev, store.n_committed)
+                def store_one(ev: Evaluation) -> None:
+                    store.append(ev, store_trajectory=spec.storage.trajectories)
+                    # keep the runner's memory small: the solution is read back from the
+                    # file when a new solve is warm-started from it
+                    ev.result.trajectory = None
+                    ev.result.solution = {}
+                    done[weight_key(ev.w, ev.role)] = ev
+                    n_new[ev.role] = n_new.get(ev.role, 0) + 1
+                    reporter.stored(ev, store.n_committed)
+                    if on_stored is not None:
+                        on_stored(ev, store.n_committed)
 
-            with make_executor(spec.executor) as (executor, n_workers):
                 reporter.start(n_workers, spec.executor.kind)
                 # --------------------------------------------- normalisation
                 if spec.normalization.kind == "anchors":
@@ -545,9 +547,9 @@ class Study:
                     failed = np.array([done[k].state != "COMPLETE" for k in keys])
                     b.search.tell(W, fitness, failed=failed)
                 reporter.finish()
-            stored = store.read()
-        finally:
-            store.close()
+                stored = store.read()
+            finally:
+                store.close()
         return self._summary(stored, n_new, time.perf_counter() - t0)
 
     def _reused_anchors(self) -> tuple[Normalization | None, str]:

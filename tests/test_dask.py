@@ -35,5 +35,22 @@ def test_unreachable_scheduler_is_a_clear_error(toy_two, tmp_path: Path) -> None
     from paretogait.errors import ConfigError
 
     path = toy_two(executor='dask"\naddress = "tcp://127.0.0.1:1"\nconnect_timeout = 1.0\n#')
+    out = tmp_path / "new" / "x.h5"
     with pytest.raises(ConfigError, match="cannot reach the Dask scheduler"):
-        Study.from_file(path, out=tmp_path / "x.h5").run(progress=False)
+        Study.from_file(path, out=out).run(progress=False)
+    # found before the study file (or its folder) is made
+    assert not out.exists() and not out.parent.exists()
+
+
+def test_unreachable_scheduler_leaves_a_stored_study_untouched(toy_two, tmp_path: Path) -> None:
+    from paretogait.errors import ConfigError
+
+    out = tmp_path / "x.h5"
+    local = toy_two(search='name = "lattice"\ndivisions = 2', executor="serial")
+    Study.from_file(local, out=out).run(progress=False)
+    before = out.read_bytes()
+    remote = toy_two(search='name = "lattice"\ndivisions = 2',
+                     executor='dask"\naddress = "tcp://127.0.0.1:1"\nconnect_timeout = 1.0\n#')
+    with pytest.raises(ConfigError, match="cannot reach the Dask scheduler"):
+        Study.from_file(remote, out=out, resume=True).run(progress=False)
+    assert out.read_bytes() == before
