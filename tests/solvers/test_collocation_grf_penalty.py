@@ -90,6 +90,19 @@ def test_min_activation_is_the_lower_bound_of_every_activation_and_excitation() 
     ({"grf_penalty": -1.0}, "grf_penalty"),
     ({"grf_limit": float("nan")}, "grf_limit"),
     ({"min_activation": 1.0}, "min_activation"),
+    # the rest of the collocation settings, declared once in the constructor signature
+    ({"speed": 0.0}, r"solver\.speed: must be > 0"),
+    ({"duration": [0.7, 0.4]}, r"solver\.duration: must be \[min, max\] with 0 < min < max"),
+    ({"duration": [0.4, 0.5, 0.6]}, r"solver\.duration: must have at most 2 entries"),
+    ({"scheme": "euler"}, r"solver\.scheme: .*'trapezoidal' or 'hermite_simpson'"),
+    ({"guess": "stand"}, r"solver\.guess: .*'standing'"),
+    ({"tol": 0.0}, r"solver\.tol: must be > 0"),
+    ({"max_iter": 0}, r"solver\.max_iter: must be >= 1"),
+    ({"max_iter": 10**9}, r"solver\.max_iter: must be <= 100000 \(the limit\)"),
+    ({"regularization": -1e-3}, r"solver\.regularization: must be >= 0"),
+    ({"torque_regularization": float("inf")}, r"solver\.torque_regularization: must be a finite"),
+    ({"contact_threshold": 0.0}, r"solver\.contact_threshold: must be > 0"),
+    ({"print_level": 13}, r"solver\.print_level: must be <= 12"),
 ])
 def test_bad_penalty_settings_are_named(settings, fragment) -> None:
     with pytest.raises(ParetogaitError, match=fragment):

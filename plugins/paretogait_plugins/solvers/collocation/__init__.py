@@ -14,14 +14,12 @@ weights reuses its primal and dual solution.
 
 from __future__ import annotations
 
-import math
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import AfterValidator, Field
 
 from paretogait.cache import worker_cache
-from paretogait.errors import InputError
 from paretogait.interfaces import Problem, Solver
 from paretogait.records import SolveResult
 
@@ -37,6 +35,19 @@ _SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 #: Largest mesh (a half cycle of 2000 intervals is about 170,000 NLP variables for gait2d;
 #: the limit keeps a typo from allocating until the machine gives out).
 MAX_MESH_INTERVALS = 2000
+#: Largest IPOPT iteration limit (the slowest anchor solve needs about 1000).
+MAX_ITERATIONS = 100_000
+
+
+def _ordered_duration(d: list[float]) -> list[float]:
+    if not 0 < d[0] < d[1]:
+        raise ValueError(f"must be [min, max] with 0 < min < max (s); got {d}")
+    return d
+
+
+#: Bounds ``[min, max]`` of the half-cycle duration (s).
+Duration = Annotated[list[float], Field(min_length=2, max_length=2), AfterValidator(_ordered_duration)]
+
 
 class Collocation(Solver):
     """Direct-collocation predictive gait (CasADi + IPOPT).
@@ -73,37 +84,21 @@ class Collocation(Solver):
 
     requires = frozenset({"casadi"})
 
-    def __init__(self, *, speed: float = 1.33,
+    def __init__(self, *, speed: Annotated[float, Field(gt=0)] = 1.33,
                  mesh_intervals: Annotated[int, Field(ge=2, le=MAX_MESH_INTERVALS)] = 50,
-                 scheme: Literal["trapezoidal", "hermite_simpson"] = "trapezoidal",
-                 duration: list[float] | None = None,
-                 guess: Literal["auto", "standing", "random", "reference"] = "auto",
-                 tol: float = 1e-4, max_iter: int = 2000,
+                 scheme: Literal[SCHEMES] = "trapezoidal",
+                 duration: Duration | None = None,
+                 guess: Literal[("auto", *GUESSES)] = "auto",
+                 tol: Annotated[float, Field(gt=0, lt=1)] = 1e-4,
+                 max_iter: Annotated[int, Field(ge=1, le=MAX_ITERATIONS)] = 2000,
                  hessian: Literal["exact", "limited-memory"] = "exact",
-                 regularization: float = 1e-3, torque_regularization: float | None = None,
-                 contact_threshold: float = 20.0,
-                 min_activation: float = 0.01, grf_penalty: float = 0.0, grf_limit: float = 1.4,
-                 print_level: int = 0) -> None:
-        if not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
-            raise InputError(f"The 'speed' parameter of collocation must be > 0 m/s; got {speed}")
-        if scheme not in SCHEMES:
-            raise InputError(f"The 'scheme' parameter of collocation must be one of {SCHEMES}; "
-                             f"got {scheme!r}")
-        if guess not in (*GUESSES, "auto"):
-            raise InputError(f"The 'guess' parameter of collocation must be one of {GUESSES}; "
-                             f"got {guess!r}")
-        if duration is not None and (len(duration) != 2 or not 0 < duration[0] < duration[1]):
-            raise InputError(
-                f"The 'duration' parameter of collocation must be [min, max] with "
-                f"0 < min < max (s); got {duration}"
-            )
-        if not (isinstance(min_activation, (int, float)) and 0 <= min_activation < 1):
-            raise InputError(f"The 'min_activation' parameter of collocation must be in [0, 1); "
-                             f"got {min_activation}")
-        for name, value in (("grf_penalty", grf_penalty), ("grf_limit", grf_limit)):
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise InputError(f"The {name!r} parameter of collocation must be a finite number "
-                                 f">= 0; got {value}")
+                 regularization: Annotated[float, Field(ge=0)] = 1e-3,
+                 torque_regularization: Annotated[float, Field(ge=0)] | None = None,
+                 contact_threshold: Annotated[float, Field(gt=0)] = 20.0,
+                 min_activation: Annotated[float, Field(ge=0, lt=1)] = 0.01,
+                 grf_penalty: Annotated[float, Field(ge=0)] = 0.0,
+                 grf_limit: Annotated[float, Field(gt=0)] = 1.4,
+                 print_level: Annotated[int, Field(ge=0, le=12)] = 0) -> None:
         self.speed = speed
         self.mesh_intervals = mesh_intervals
         self.scheme = scheme
