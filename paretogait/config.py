@@ -427,7 +427,15 @@ def validate_plugin_params(cls: type, params: dict[str, Any], *, where: str) -> 
             raise ConfigError(f"{where}.{loc}: required setting of plugin {name!r} is missing") from None
         got = "" if err["type"] == "value_error" else f"; got {_got(err.get('input'))}"
         raise ConfigError(f"{where}.{loc}: {_phrase(err)}{got}{more}") from None
-    return {k: getattr(validated, k) for k in params}
+    clean = {k: getattr(validated, k) for k in params}
+    check = getattr(cls, "check_settings", None)
+    if check is not None:
+        everything = {k: clean.get(k, d) for k, (_, d) in fields.items()}
+        try:
+            check(everything)
+        except ValueError as exc:
+            raise ConfigError(f"{where}.{exc}") from None
+    return clean
 
 
 def is_finite_number(value: Any) -> bool:

@@ -98,6 +98,16 @@ class Plugin(ABC):
         """
         return {}
 
+    @classmethod
+    def check_settings(cls, settings: Mapping[str, Any]) -> None:
+        """Rules between settings that no single ``Annotated`` constraint can say.
+
+        Called by the settings validation (``registry.create``, study files)
+        after every setting passed its own constraint, with all settings
+        (given ones and defaults); raise :class:`ValueError` naming the
+        setting.  The default accepts everything.
+        """
+
     def get_params(self) -> dict[str, Any]:
         """Constructor settings of this instance (by attribute of the same name)."""
         return {name: getattr(self, name) for name in self.param_names()}

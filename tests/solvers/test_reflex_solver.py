@@ -177,18 +177,31 @@ def test_design_files_round_trip_and_bad_files(problem, tmp_path):
 @pytest.mark.parametrize(
     "kw, match",
     [
-        ({"speed": 0.0}, "'speed'"),
-        ({"speed": -1.0}, "'speed'"),
-        ({"timestep": 0.01}, "'timestep'"),
-        ({"generations": -1}, "'generations'"),
-        ({"popsize": 1}, "'popsize'"),
-        ({"sigma0": 0.9}, "'sigma0'"),
-        ({"effort_weight": -1.0}, "'effort_weight'"),
+        ({"speed": 0.0}, r"solver\.speed: must be > 0"),
+        ({"speed": -1.0}, r"solver\.speed: must be > 0"),
+        ({"timestep": 0.01}, r"solver\.timestep: must be <= 0\.005"),
+        ({"generations": -1}, r"solver\.generations: must be >= 0"),
+        ({"generations": 10**7}, r"solver\.generations: must be <= 100000 \(the limit\)"),
+        ({"popsize": 1}, r"solver\.popsize: must be 0 \(CMA-ES's default\) or >= 2"),
+        ({"sigma0": 0.9}, r"solver\.sigma0: must be <= 0\.5"),
+        ({"workers": -1}, r"solver\.workers: must be >= 0"),
+        ({"workers": 10**6}, r"solver\.workers: must be <= 1024 \(the limit\)"),
+        ({"duration": 1e6}, r"solver\.duration: must be <= 600 \(the limit\)"),
+        ({"effort_weight": -1.0}, r"solver\.effort_weight: must be >= 0"),
+        ({"fall_penalty": float("nan")}, r"solver\.fall_penalty: must be a finite number"),
+        ({"record_every": 0}, r"solver\.record_every: must be >= 1"),
+        ({"speed_tolerance": 1.0}, r"solver\.speed_tolerance: must be < 1"),
+        ({"executor": "mpi"}, r"solver\.executor: "),
+        ({"executor": "dask"}, r"solver\.address: must be the Dask scheduler address"),
     ],
 )
 def test_bad_settings_are_named(kw, match):
-    with pytest.raises(InputError, match=match):
-        ReflexSolver(**kw)
+    """Every constraint is declared once, in the constructor's signature (or check_settings)."""
+    from paretogait import registry
+    from paretogait.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=match):
+        registry.create("solvers", "reflex", kw, where="solver")
 
 
 def test_fast_signals_equal_the_casadi_signals(problem):
@@ -254,11 +267,6 @@ def test_population_through_the_thread_and_dask_executors_gives_the_serial_resul
         on_dask = _run(problem, workers=2, executor="dask", address=cluster.scheduler_address)
     np.testing.assert_array_equal(serial.x, on_dask.x)
     assert serial.score.fitness == on_dask.score.fitness
-
-
-def test_dask_executor_needs_an_address():
-    with pytest.raises(InputError, match="'address'"):
-        ReflexSolver(executor="dask")
 
 
 def test_a_design_reused_at_another_speed_keeps_its_initial_velocity(problem, tmp_path):

@@ -92,7 +92,8 @@ def test_missing_design_file_is_a_one_line_error(tmp_path: Path) -> None:
 def test_bad_reflex_setting_is_a_one_line_error(tmp_path: Path) -> None:
     res = CliRunner().invoke(app, ["study", "run", str(write(tmp_path, "timestep = 0.05")),
                                    "--out", str(tmp_path / "x.h5")])
-    assert res.exit_code == 2 and "'timestep'" in res.output
+    assert res.exit_code == 2 and "solver.timestep: must be <= 0.005 (the limit)" in res.output
+    assert len(res.output.strip().splitlines()) == 1 and not (tmp_path / "x.h5").exists()
 
 
 def test_model_with_a_muscle_the_controller_does_not_cover_is_a_one_line_error(tmp_path: Path) -> None:

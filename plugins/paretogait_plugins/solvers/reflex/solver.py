@@ -21,10 +21,12 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
+from pydantic import AfterValidator, Field
 
 from paretogait.errors import InputError
 from paretogait.interfaces import Problem, Solver
@@ -98,6 +100,20 @@ def write_json(path: str | os.PathLike, doc: dict[str, Any]) -> None:
     os.replace(tmp, p)
 
 
+#: Limits of the settings (a typo must not start a simulation of days).
+MAX_DURATION = 600.0  # s of simulated time per candidate
+MAX_GENERATIONS = 100_000
+MAX_POPSIZE = 10_000
+MAX_WORKERS = 1024
+MAX_RECORD_EVERY = 10_000
+
+
+def _not_one(popsize: int) -> int:
+    if popsize == 1:
+        raise ValueError("must be 0 (CMA-ES's default) or >= 2 (CMA-ES needs two candidates)")
+    return popsize
+
+
 class ReflexSolver(Solver):
     """Forward-simulation predictive gait: reflex controller + CMA-ES (seed 001).
 
@@ -136,66 +152,32 @@ class ReflexSolver(Solver):
     def __init__(
         self,
         *,
-        speed: float = 1.3,
-        duration: float = 10.0,
-        timestep: float = 0.002,
-        generations: int = 100,
-        popsize: int = 0,
-        sigma0: float = 0.1,
-        workers: int = 0,
+        speed: Annotated[float, Field(gt=0)] = 1.3,
+        duration: Annotated[float, Field(gt=0, le=MAX_DURATION)] = 10.0,
+        timestep: Annotated[float, Field(ge=0.0005, le=0.005)] = 0.002,
+        generations: Annotated[int, Field(ge=0, le=MAX_GENERATIONS)] = 100,
+        popsize: Annotated[int, Field(ge=0, le=MAX_POPSIZE), AfterValidator(_not_one)] = 0,
+        sigma0: Annotated[float, Field(gt=0, le=0.5)] = 0.1,
+        workers: Annotated[int, Field(ge=0, le=MAX_WORKERS)] = 0,
         initial: str = "",
-        warm_sigma_factor: float = 0.5,
-        fall_penalty: float = 100.0,
-        speed_penalty: float = 10.0,
-        effort_weight: float = 1.0,
-        effort_cap: float = 10.0,
-        limit_penalty: float = 0.0,
+        warm_sigma_factor: Annotated[float, Field(gt=0, le=1)] = 0.5,
+        fall_penalty: Annotated[float, Field(ge=0)] = 100.0,
+        speed_penalty: Annotated[float, Field(ge=0)] = 10.0,
+        effort_weight: Annotated[float, Field(ge=0)] = 1.0,
+        effort_cap: Annotated[float, Field(ge=0)] = 10.0,
+        limit_penalty: Annotated[float, Field(ge=0)] = 0.0,
         knee_limit: float = 0.0,
-        robust_perturbation: float = 0.0,
-        min_pelvis_height: float = 0.6,
-        max_trunk_angle: float = 1.0,
+        robust_perturbation: Annotated[float, Field(ge=0, lt=0.5)] = 0.0,
+        min_pelvis_height: Annotated[float, Field(ge=0)] = 0.6,
+        max_trunk_angle: Annotated[float, Field(gt=0, le=math.pi)] = 1.0,
         stop_at_criterion: bool = False,
-        speed_tolerance: float = 0.1,
-        record_every: int = 5,
-        contact_threshold: float = 20.0,
+        speed_tolerance: Annotated[float, Field(gt=0, lt=1)] = 0.1,
+        record_every: Annotated[int, Field(ge=1, le=MAX_RECORD_EVERY)] = 5,
+        contact_threshold: Annotated[float, Field(gt=0)] = 20.0,
         checkpoint_dir: str = "",
         executor: Literal["process", "thread", "serial", "dask"] = "process",
         address: str = "",
     ) -> None:
-        def bad(name: str, rule: str, value: Any) -> InputError:
-            return InputError(f"The {name!r} parameter of reflex must be {rule}; got {value!r}")
-
-        if not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
-            raise bad("speed", "> 0 m/s", speed)
-        if not (duration > 0):
-            raise bad("duration", "> 0 s", duration)
-        if not (0.0005 <= timestep <= 0.005):
-            raise bad("timestep", "between 0.0005 and 0.005 s", timestep)
-        if generations < 0:
-            raise bad("generations", ">= 0", generations)
-        if popsize < 0 or popsize == 1:
-            raise bad("popsize", "0 (default) or >= 2", popsize)
-        if not (0 < sigma0 <= 0.5):
-            raise bad("sigma0", "in (0, 0.5]", sigma0)
-        if workers < 0:
-            raise bad("workers", ">= 0", workers)
-        if not (0 < warm_sigma_factor <= 1):
-            raise bad("warm_sigma_factor", "in (0, 1]", warm_sigma_factor)
-        for name, v in (("fall_penalty", fall_penalty), ("speed_penalty", speed_penalty),
-                        ("effort_weight", effort_weight), ("effort_cap", effort_cap),
-                        ("limit_penalty", limit_penalty)):
-            if not (math.isfinite(v) and v >= 0):
-                raise bad(name, ">= 0", v)
-        if executor not in ("process", "thread", "serial", "dask"):
-            raise bad("executor", "one of 'process', 'thread', 'serial', 'dask'", executor)
-        if executor == "dask" and not address:
-            raise bad("address", "the Dask scheduler address (tcp://host:8786) when executor = 'dask'", address)
-        if not (0 <= robust_perturbation < 0.5):
-            raise bad("robust_perturbation", "in [0, 0.5)", robust_perturbation)
-        if record_every < 1:
-            raise bad("record_every", ">= 1", record_every)
-        if not (0 < speed_tolerance < 1):
-            raise bad("speed_tolerance", "in (0, 1)", speed_tolerance)
         self.speed = speed
         self.duration = duration
         self.timestep = timestep
@@ -225,6 +207,12 @@ class ReflexSolver(Solver):
     @classmethod
     def example_params(cls) -> dict[str, Any]:
         return {"duration": 0.2, "generations": 1, "popsize": 2, "workers": 1}
+
+    @classmethod
+    def check_settings(cls, settings: Mapping[str, Any]) -> None:
+        if settings["executor"] == "dask" and not settings["address"]:
+            raise ValueError("address: must be the Dask scheduler address (tcp://host:8786) "
+                             "when executor = 'dask'")
 
     # ------------------------------------------------------------ pieces
     def fitness_settings(self) -> Any:
