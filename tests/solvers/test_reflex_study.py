@@ -109,3 +109,14 @@ def test_model_with_a_muscle_the_controller_does_not_cover_is_a_one_line_error(t
     assert res.exit_code == 2, res.output
     assert "plantaris_r" in res.output and "not covered by the reflex controller" in res.output
     assert len(res.output.strip().splitlines()) == 1
+
+
+def test_a_missing_c_compiler_is_a_one_line_error_before_the_study_file(tmp_path: Path, monkeypatch) -> None:
+    """The forward step is compiled from the CasADi view; without a compiler (and no cached
+    build) the study is refused when it is built, not stored as failed evaluations."""
+    monkeypatch.setenv("PARETOGAIT_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", "no-such-compiler-cc")
+    res = CliRunner().invoke(app, ["study", "run", str(write(tmp_path)), "--out", str(tmp_path / "x.h5")])
+    assert res.exit_code == 2, res.output
+    assert "compiled forward step cannot be built" in res.output and "no-such-compiler-cc" in res.output
+    assert len(res.output.strip().splitlines()) == 1 and not (tmp_path / "x.h5").exists()

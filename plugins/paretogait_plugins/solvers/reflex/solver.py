@@ -263,6 +263,10 @@ class ReflexSolver(Solver):
         from .parameters import UncoveredMuscleError
 
         super().check_model(model)
+        try:  # compiled once per model (or read from the cache): a missing C compiler is found here
+            model.forward_step()
+        except RuntimeError as exc:
+            raise InputError(f"reflex: the model's compiled forward step cannot be built: {exc}") from None
         try:
             self.design(model)  # a muscle the law table does not cover is an error here
         except UncoveredMuscleError as exc:
