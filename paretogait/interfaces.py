@@ -263,11 +263,19 @@ class Side:
 class Layout:
     """The state/control layout of a musculoskeletal model, by name.
 
-    State ``x = (q, qdot, a, a_torque)`` and controls ``u = (qddot, e,
-    e_torque)``: ``q``, ``qdot``, ``qddot`` and every joint-torque vector in
+    State ``x = (q, qdot, a, a_torque, s)`` and controls ``u = (qddot, e,
+    e_torque, sdot)``: ``q``, ``qdot``, ``qddot`` and every joint-torque vector in
     the order of ``coordinates`` (units rad|m and per second); ``a``, ``e``
     (1, in [0, 1]) in the order of ``muscles``; ``a_torque``, ``e_torque``
-    (1, in [-1, 1]) in the order of ``torque_actuators``.  ``actuated`` maps
+    (1, in [-1, 1]) in the order of ``torque_actuators``.  ``s``: the model's
+    extra muscle states, ``muscle_states`` (names, units, bounds, scales;
+    e.g. gait2d's compliant tendons: the normalised tendon forces F~T, 1),
+    ``sdot`` their time derivatives, ``muscle_state_rates`` (the controls of
+    implicit collocation, in the same order), and ``muscle_residuals`` names
+    the implicit equations (dimensionless, O(1), ``== 0``: the CasADi view's
+    ``muscle_state_residual``) that tie ``sdot`` to the state; a model without
+    such states (rigid tendons) declares none, and every ``s``/``sdot``
+    input or output then has size 0.  ``actuated`` maps
     each torque actuator to the coordinate it drives; ``joints`` maps the
     unsided roles (``lumbar``: trunk extension, rad, positive backwards) to
     coordinates.  ``postures`` holds named reference postures (coordinate ->
@@ -288,6 +296,9 @@ class Layout:
     gravity: float
     contact_channels: tuple[str, str] = ("Fx", "Fy")
     postures: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
+    muscle_states: tuple[Variable, ...] = ()
+    muscle_state_rates: tuple[Variable, ...] = ()
+    muscle_residuals: tuple[str, ...] = ()
 
     @property
     def coordinate_names(self) -> list[str]:
@@ -304,6 +315,25 @@ class Layout:
     @property
     def na(self) -> int:
         return len(self.torque_actuators)
+
+    @property
+    def ns(self) -> int:
+        """Number of extra muscle states ``s`` (0 without any)."""
+        return len(self.muscle_states)
+
+    @property
+    def nr(self) -> int:
+        """Number of implicit muscle-state residuals."""
+        return len(self.muscle_residuals)
+
+    def muscle_state_bounds(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(s_lower, s_upper, s_scale, sdot_lower, sdot_upper, sdot_scale)`` as arrays (length ns each)."""
+        def arr(vs: tuple[Variable, ...], attr: str) -> np.ndarray:
+            return np.array([getattr(v, attr) for v in vs], dtype=float)
+
+        S, D = self.muscle_states, self.muscle_state_rates
+        return (arr(S, "lower"), arr(S, "upper"), arr(S, "scale"), arr(D, "lower"), arr(D, "upper"),
+                arr(D, "scale"))
 
     @property
     def weight(self) -> float:
@@ -359,6 +389,16 @@ class Layout:
                 raise ValueError(f"layout: coordinate {c.name!r} needs lower < upper and scale > 0")
         if not (self.body_mass > 0 and self.gravity > 0):
             raise ValueError("layout: body_mass and gravity must be > 0")
+        if len(self.muscle_state_rates) != len(self.muscle_states):
+            raise ValueError("layout: one muscle_state_rates entry per muscle state")
+        for what, seq in (("muscle state", [v.name for v in self.muscle_states]),
+                          ("muscle state rate", [v.name for v in self.muscle_state_rates]),
+                          ("muscle residual", list(self.muscle_residuals))):
+            if len(set(seq)) != len(seq):
+                raise ValueError(f"layout: duplicate {what} names")
+        for v in (*self.muscle_states, *self.muscle_state_rates):
+            if not (v.lower < v.upper and v.scale > 0):
+                raise ValueError(f"layout: muscle state {v.name!r} needs lower < upper and scale > 0")
 
 
 @runtime_checkable
@@ -372,8 +412,9 @@ class MirrorMap(Protocol):
     sign[i] * x[perm[i]]`` (``KeyError`` for a signal without channel
     mirror, e.g. a per-foot signal); ``swap_name`` maps a per-side signal
     name to the other side's (``grf_r`` <-> ``grf_l``), others to themselves.
-    ``matrix("q")``, ``matrix("a")`` and ``matrix("a_torque")`` exist for
-    every model.
+    ``matrix("q")``, ``matrix("a")``, ``matrix("a_torque")``, ``matrix("s")``
+    and ``matrix("sdot")`` (the extra muscle states and their rates; 0 x 0
+    for a model without them) exist for every model.
     """
 
     def apply(self, signal: str, x: Any) -> Any: ...
@@ -396,27 +437,40 @@ class MirrorMap(Protocol):
 #: * ``contact``: ``q, qdot`` -> ``tau_contact`` (generalized contact forces),
 #:   ``depth`` (m, ns, penetration), and one output per side named as the
 #:   side's ``contact`` signal (N, 2: forward, vertical).
-#: * ``joint_torques``: ``q, qdot, a, a_torque`` -> ``tau`` (net joint torques).
+#: * ``joint_torques``: ``q, qdot, a, a_torque, s`` -> ``tau`` (net joint torques).
 #: * ``mass_matrix``: ``q`` -> ``M``;  ``bias_forces``: ``q, qdot`` -> ``bias``
 #:   (``M qddot + bias`` are the inverse dynamics without contact).
-#: * ``dynamics_residual``: ``q, qdot, qddot, a, a_torque`` -> ``residual``
+#: * ``dynamics_residual``: ``q, qdot, qddot, a, a_torque, s`` -> ``residual``
 #:   (N m|N, nq; 0 where the motion is dynamically consistent, contact included).
 #: * ``activation_dynamics``: ``e, a`` -> ``adot`` (1/s);
 #:   ``torque_activation_dynamics``: ``e_torque, a_torque`` -> ``a_torque_dot``.
-#: * ``muscle_forces``: ``q, qdot, a`` -> ``F`` (N), ``lMtilde`` (1).
-#: * ``signals``: ``q, qdot, qddot, a, e, a_torque, e_torque`` -> every signal
-#:   of ``model.signals()``, by name.
+#: * ``muscle_forces``: ``q, qdot, a, s, sdot`` -> ``F`` (N), ``lMtilde`` (1).
+#: * the extra muscle states ``s`` (:attr:`Layout.muscle_states`; size 0 when
+#:   the model has none): ``muscle_state_residual``: ``q, qdot, a, s, sdot`` ->
+#:   ``residual`` (nr, the implicit equations, 0 when they hold: collocation);
+#:   ``muscle_state_dynamics``: ``q, qdot, a, s`` -> ``sdot`` (the explicit
+#:   form, the residual solved for ``sdot``); ``muscle_state_step``: ``q, qdot,
+#:   a, s, dt`` -> ``sdot`` (the rate of one forward-simulation step of ``dt``
+#:   s, ``s + dt sdot``: the model's stable integrator of the explicit form);
+#:   ``muscle_state_initial``: ``q, qdot, a`` -> ``s`` (a consistent initial
+#:   state: guesses, simulation starts).
+#: * ``signals``: ``q, qdot, qddot, a, e, a_torque, e_torque, s, sdot`` -> every
+#:   signal of ``model.signals()``, by name.
 CASADI_FUNCTIONS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "kinematics": (("q",), ("com", "clearance")),
     "contact": (("q", "qdot"), ("tau_contact", "depth")),
-    "joint_torques": (("q", "qdot", "a", "a_torque"), ("tau",)),
+    "joint_torques": (("q", "qdot", "a", "a_torque", "s"), ("tau",)),
     "mass_matrix": (("q",), ("M",)),
     "bias_forces": (("q", "qdot"), ("bias",)),
-    "dynamics_residual": (("q", "qdot", "qddot", "a", "a_torque"), ("residual",)),
+    "dynamics_residual": (("q", "qdot", "qddot", "a", "a_torque", "s"), ("residual",)),
     "activation_dynamics": (("e", "a"), ("adot",)),
     "torque_activation_dynamics": (("e_torque", "a_torque"), ("a_torque_dot",)),
-    "muscle_forces": (("q", "qdot", "a"), ("F", "lMtilde")),
-    "signals": (("q", "qdot", "qddot", "a", "e", "a_torque", "e_torque"), ()),
+    "muscle_forces": (("q", "qdot", "a", "s", "sdot"), ("F", "lMtilde")),
+    "muscle_state_residual": (("q", "qdot", "a", "s", "sdot"), ("residual",)),
+    "muscle_state_dynamics": (("q", "qdot", "a", "s"), ("sdot",)),
+    "muscle_state_step": (("q", "qdot", "a", "s", "dt"), ("sdot",)),
+    "muscle_state_initial": (("q", "qdot", "a"), ("s",)),
+    "signals": (("q", "qdot", "qddot", "a", "e", "a_torque", "e_torque", "s", "sdot"), ()),
 }
 
 
@@ -450,11 +504,19 @@ def check_casadi_view(view: Any, layout: Layout) -> None:
         if missing:
             raise ValueError(f"casadi view: {name!r} lacks outputs {missing}")
     sizes = {"q": layout.nq, "qdot": layout.nq, "qddot": layout.nq, "a": layout.nm, "e": layout.nm,
-             "a_torque": layout.na, "e_torque": layout.na}
+             "a_torque": layout.na, "e_torque": layout.na, "s": layout.ns, "sdot": layout.ns, "dt": 1}
+    for name in ("signals", "muscle_state_residual", "muscle_state_step"):
+        f = fns[name]
+        for i, n in enumerate(f.name_in()):
+            if f.size_in(i) != (sizes[n], 1) and not (sizes[n] == 0 and f.numel_in(i) == 0):
+                raise ValueError(f"casadi view: input {n!r} of {name!r} has size {f.size_in(i)}, "
+                                 f"expected {sizes[n]}")
+    outs = {"muscle_state_residual": ("residual", layout.nr), "muscle_state_dynamics": ("sdot", layout.ns),
+            "muscle_state_step": ("sdot", layout.ns), "muscle_state_initial": ("s", layout.ns)}
+    for name, (out, n) in outs.items():
+        if fns[name].numel_out(fns[name].index_out(out)) != n:
+            raise ValueError(f"casadi view: output {out!r} of {name!r} must have {n} entries")
     f = fns["signals"]
-    for i, n in enumerate(f.name_in()):
-        if f.size_in(i) != (sizes[n], 1) and not (sizes[n] == 0 and f.numel_in(i) == 0):
-            raise ValueError(f"casadi view: input {n!r} of 'signals' has size {f.size_in(i)}, expected {sizes[n]}")
     if list(f.name_out()) != list(view.signal_names):
         raise ValueError("casadi view: 'signal_names' differs from the outputs of 'signals'")
 
@@ -462,14 +524,18 @@ def check_casadi_view(view: Any, layout: Layout) -> None:
 #: The compiled functions of a forward step (:class:`ForwardStep`), each with
 #: its named inputs and outputs (layout order, SI units):
 #:
-#: * ``forces``: ``q, qdot, a`` -> ``tau_applied`` (N m|N, nq: muscle plus
+#: * ``forces``: ``q, qdot, a, s`` -> ``tau_applied`` (N m|N, nq: muscle plus
 #:   passive joint torques, equal to the CasADi view's ``joint_torques``
 #:   ``tau`` at ``a_torque = 0``), ``F`` (N, nm: equal to ``muscle_forces``
 #:   ``F``), ``lMtilde`` (1, nm: normalised fibre lengths, ``muscle_forces``);
-#: * ``activation``: ``e, a`` -> ``adot`` (1/s, nm: ``activation_dynamics``).
+#: * ``activation``: ``e, a`` -> ``adot`` (1/s, nm: ``activation_dynamics``);
+#: * ``muscle_state``: ``q, qdot, a, s, dt`` -> ``sdot`` (ns: the model's
+#:   ``muscle_state_step``; the simulation sets ``s <- s + dt sdot``; size 0
+#:   for a model without extra muscle states).
 FORWARD_STEP_FUNCTIONS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
-    "forces": (("q", "qdot", "a"), ("tau_applied", "F", "lMtilde")),
+    "forces": (("q", "qdot", "a", "s"), ("tau_applied", "F", "lMtilde")),
     "activation": (("e", "a"), ("adot",)),
+    "muscle_state": (("q", "qdot", "a", "s", "dt"), ("sdot",)),
 }
 
 
@@ -496,14 +562,15 @@ class CompiledStepFunction(Protocol):
 class ForwardStep(Protocol):
     """The model's own forces and muscle state derivative for forward simulation, compiled.
 
-    Slots named as :data:`FORWARD_STEP_FUNCTIONS`: ``forces`` and
-    ``activation`` (:class:`CompiledStepFunction`).  They must come from the
+    Slots named as :data:`FORWARD_STEP_FUNCTIONS`: ``forces``,
+    ``activation`` and ``muscle_state`` (:class:`CompiledStepFunction`).  They must come from the
     same definition as the CasADi view (not a second copy of the physics)
     and equal it to 1e-9 (checked by the conformance suite).
     """
 
     forces: CompiledStepFunction
     activation: CompiledStepFunction
+    muscle_state: CompiledStepFunction
 
 
 def check_forward_step(step: Any) -> None:
@@ -532,13 +599,15 @@ class ForwardView(Protocol):
       GRF is minus it); ``contact_geom_side``: int array over geoms, the side
       index of each contact geom, -1 for the others.
     * ``forward_step()``: the compiled step of the model's own forces, a
-      :class:`ForwardStep` (``forces(q, qdot, a) -> tau_applied, F,
-      lMtilde``; ``activation(e, a) -> adot``), the same object for every
-      view of one model; the simulation loop applies ``tau_applied`` through
-      ``qfrc_applied`` and advances ``a`` with ``adot`` (explicit Euler at
-      the MuJoCo time step).
-    * ``simulator()``: a stepper with ``reset(q, qdot, a, a_torque)``,
-      ``step(e, e_torque)``, ``data`` and ``a`` (activations).
+      :class:`ForwardStep` (``forces(q, qdot, a, s) -> tau_applied, F,
+      lMtilde``; ``activation(e, a) -> adot``; ``muscle_state(q, qdot, a, s,
+      dt) -> sdot``), the same object for every view of one model; the
+      simulation loop applies ``tau_applied`` through ``qfrc_applied``,
+      advances ``a`` with ``adot`` (explicit Euler at the MuJoCo time step)
+      and ``s`` by ``dt sdot``.
+    * ``simulator()``: a stepper with ``reset(q, qdot, a, a_torque, s)``,
+      ``step(e, e_torque)``, ``data``, ``a`` (activations) and ``s`` (extra
+      muscle states).
     * ``q_to_qpos``, ``qpos_to_q``, ``qdot_to_qvel``, ``qvel_to_qdot``: maps
       between the layout's order and MuJoCo's.
     """

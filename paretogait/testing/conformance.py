@@ -70,8 +70,10 @@ def check_contract(model: GaitModel, *, seed: int = 0, rtol: float = 1e-9) -> No
     The layout's invariants; its signals (sizes, contact channels); the mirror map a
     signed-permutation involution; the CasADi view's named Functions; and, with the
     ``mujoco`` capability, the forward view: its address maps, its coordinate maps
-    round-trip, and its compiled forward step (forces, fibre lengths, activation rate) equals the CasADi view at random states
-    (relative ``rtol``).
+    round-trip, and its compiled forward step (forces, fibre lengths, activation rate,
+    muscle-state step) equals the CasADi view at random states (relative ``rtol``); the
+    extra muscle states: the explicit ``muscle_state_dynamics`` solves the implicit
+    ``muscle_state_residual``, and ``muscle_state_step`` tends to it as ``dt -> 0``.
     """
     lay = model.layout()
     lay.check()
@@ -88,7 +90,7 @@ def check_contract(model: GaitModel, *, seed: int = 0, rtol: float = 1e-9) -> No
         assert sig[side.contact].labels == tuple(lay.contact_channels), side.contact
     mir = model.mirror
     assert isinstance(mir, MirrorMap)
-    for name, n in (("q", lay.nq), ("a", lay.nm), ("a_torque", lay.na)):
+    for name, n in (("q", lay.nq), ("a", lay.nm), ("a_torque", lay.na), ("s", lay.ns), ("sdot", lay.ns)):
         P = np.asarray(mir.matrix(name))
         assert P.shape == (n, n)
         np.testing.assert_array_equal(P @ P, np.eye(n), err_msg=f"mirror of {name!r} is not an involution")
@@ -122,6 +124,13 @@ def check_contract(model: GaitModel, *, seed: int = 0, rtol: float = 1e-9) -> No
         qd = rng.uniform(-2.0, 2.0, lay.nq)
         a = rng.uniform(0.01, 1.0, lay.nm)
         e = rng.uniform(0.0, 1.0, lay.nm)
+        s = np.asarray(fns["muscle_state_initial"](q=q, qdot=qd, a=a)["s"]).ravel()
+        s = s * rng.uniform(0.8, 1.2, lay.ns)  # off the equilibrium: the states' rates are not 0
+        sdot = np.asarray(fns["muscle_state_dynamics"](q=q, qdot=qd, a=a, s=s)["sdot"]).ravel()
+        res = np.asarray(fns["muscle_state_residual"](q=q, qdot=qd, a=a, s=s, sdot=sdot)["residual"]).ravel()
+        np.testing.assert_allclose(res, 0.0, atol=1e-9, err_msg="explicit muscle-state dynamics vs implicit residual")
+        small = np.asarray(fns["muscle_state_step"](q=q, qdot=qd, a=a, s=s, dt=1e-9)["sdot"]).ravel()
+        np.testing.assert_allclose(small, sdot, rtol=1e-5, atol=1e-6, err_msg="muscle_state_step as dt -> 0")
         # what MuJoCo itself applies (joint springs and dampers it integrates, e.g. the
         # toes variant's MTP joint): with the forward step's forces it makes the CasADi
         # view's joint torques, so no passive term is missing or counted twice
@@ -130,11 +139,11 @@ def check_contract(model: GaitModel, *, seed: int = 0, rtol: float = 1e-9) -> No
         passive = fv.qvel_to_qdot(data.qfrc_passive)
         np.testing.assert_allclose(fv.qpos_to_q(fv.q_to_qpos(q)), q, rtol=0, atol=0)
         np.testing.assert_allclose(fv.qvel_to_qdot(fv.qdot_to_qvel(qd)), qd, rtol=0, atol=0)
-        tau = np.asarray(fns["joint_torques"](q=q, qdot=qd, a=a, a_torque=np.zeros(lay.na))["tau"]).ravel()
-        mf = fns["muscle_forces"](q=q, qdot=qd, a=a)
+        tau = np.asarray(fns["joint_torques"](q=q, qdot=qd, a=a, a_torque=np.zeros(lay.na), s=s)["tau"]).ravel()
+        mf = fns["muscle_forces"](q=q, qdot=qd, a=a, s=s, sdot=sdot)
         F, lM = np.asarray(mf["F"]).ravel(), np.asarray(mf["lMtilde"]).ravel()
         adot = np.asarray(fns["activation_dynamics"](e=e, a=a)["adot"]).ravel()
-        got = step.forces(q=q, qdot=qd, a=a)
+        got = step.forces(q=q, qdot=qd, a=a, s=s)
         scale = max(1.0, float(np.abs(tau).max()))
         np.testing.assert_allclose(got["tau_applied"] + passive, tau, rtol=rtol, atol=rtol * scale,
                                    err_msg="forward step tau_applied + MuJoCo's passive forces")
@@ -143,6 +152,11 @@ def check_contract(model: GaitModel, *, seed: int = 0, rtol: float = 1e-9) -> No
         np.testing.assert_allclose(got["lMtilde"], lM, rtol=rtol, atol=rtol, err_msg="forward step lMtilde")
         np.testing.assert_allclose(step.activation(e=e, a=a)["adot"], adot, rtol=rtol,
                                    atol=rtol * max(1.0, float(np.abs(adot).max())), err_msg="forward step adot")
+        dt = float(fv.model.opt.timestep)
+        sd = np.asarray(fns["muscle_state_step"](q=q, qdot=qd, a=a, s=s, dt=dt)["sdot"]).ravel()
+        np.testing.assert_allclose(step.muscle_state(q=q, qdot=qd, a=a, s=s, dt=dt)["sdot"], sd, rtol=rtol,
+                                   atol=rtol * max(1.0, float(np.abs(sd).max(initial=0.0))),
+                                   err_msg="forward step muscle_state")
 
 
 class PluginContract:

@@ -37,12 +37,14 @@ def _gait2d_names() -> set[str]:
 
 
 @pytest.fixture(
-    scope="module", params=[("", False), (PREFIX, False), ("", True), (PREFIX, True)],
-    ids=["gait2d", "renamed", "toes", "renamed-toes"],
+    scope="module",
+    params=[("", False, "rigid"), (PREFIX, False, "rigid"), ("", True, "rigid"), (PREFIX, True, "rigid"),
+            ("", False, "compliant"), (PREFIX, False, "compliant")],
+    ids=["gait2d", "renamed", "toes", "renamed-toes", "compliant", "renamed-compliant"],
 )
 def model(request):
-    prefix, toes = request.param
-    return Gait2D(body_mass=62.0, height=1.70, name_prefix=prefix, toes=toes)
+    prefix, toes, tendons = request.param
+    return Gait2D(body_mass=62.0, height=1.70, name_prefix=prefix, toes=toes, tendons=tendons)
 
 
 def test_gait2d_and_its_renamed_variant_fulfil_the_contract(model) -> None:
@@ -60,8 +62,9 @@ def test_bad_prefix_is_named() -> None:
         Gait2D(name_prefix="a b").layout()
 
 
-def test_renamed_variant_only_renames() -> None:
-    a, b = Gait2D(name_prefix=""), Gait2D(name_prefix=PREFIX)
+@pytest.mark.parametrize("tendons", ["rigid", "compliant"])
+def test_renamed_variant_only_renames(tendons) -> None:
+    a, b = Gait2D(name_prefix="", tendons=tendons), Gait2D(name_prefix=PREFIX, tendons=tendons)
     assert b.layout().coordinate_names == [PREFIX + c for c in a.layout().coordinate_names]
     assert list(b.layout().muscles) == [PREFIX + m for m in a.layout().muscles]
     assert b.mjcf() == a.mjcf().replace('name="', f'name="{PREFIX}').replace(
@@ -73,9 +76,12 @@ def test_renamed_variant_only_renames() -> None:
     args = {"q": rng.uniform(-0.3, 0.3, lay.nq), "qdot": rng.uniform(-1, 1, lay.nq),
             "qddot": rng.uniform(-5, 5, lay.nq), "a": rng.uniform(0.01, 1, lay.nm),
             "e": rng.uniform(0, 1, lay.nm), "a_torque": rng.uniform(-1, 1, lay.na),
-            "e_torque": rng.uniform(-1, 1, lay.na)}
+            "e_torque": rng.uniform(-1, 1, lay.na), "s": rng.uniform(0.0, 1.0, lay.ns),
+            "sdot": rng.uniform(-5, 5, lay.ns)}
     args["q"][1] = 0.9
-    for name in ("signals", "contact", "dynamics_residual", "kinematics"):
+    assert [v.name for v in b.layout().muscle_states] == [PREFIX + v.name for v in lay.muscle_states]
+    for name in ("signals", "contact", "dynamics_residual", "kinematics", "muscle_state_residual",
+                 "muscle_state_dynamics"):
         ins = {k: args[k] for k in fa[name].name_in()}
         ra, rb = fa[name](**ins), fb[name](**ins)
         for out in ra:

@@ -36,7 +36,20 @@ def test_model_folder_loads_and_steps(folder) -> None:
     assert data_files, f"{folder} has no parameter file"
     ep = _entry_point(folder.name)
     assert ep is not None, f"no entry point {folder.name!r} in the paretogait.models group"
-    model = ep.load()()
+    _load_and_step(ep.load()())
+
+
+#: gait2d's variants chosen in a study's [model] table (issue 11, item 4)
+VARIANTS = {"toes": {"toes": True}, "compliant": {"tendons": "compliant"},
+            "toes-compliant": {"toes": True, "tendons": "compliant"}}
+
+
+@pytest.mark.parametrize("variant", list(VARIANTS))
+def test_gait2d_variant_loads_and_steps(variant) -> None:
+    _load_and_step(_entry_point("gait2d").load()(**VARIANTS[variant]))
+
+
+def _load_and_step(model) -> None:
     signals = model.signals()
     assert "q" in signals and "qdot" in signals
 

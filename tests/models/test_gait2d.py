@@ -16,10 +16,24 @@ from paretogait_plugins.models.gait2d import Gait2D
 from scipy.optimize import brentq, fsolve
 
 
-@pytest.fixture(scope="module", params=["default", "toes"])
+@pytest.fixture(scope="module", params=["default", "toes", "compliant"])
 def model(request, gait2d) -> Gait2D:
-    """Every model test runs for every variant: the default model and ``toes=True``."""
-    return gait2d if request.param == "default" else Gait2D(toes=True)
+    """Every model test runs for every variant: the default model, ``toes=True`` and
+    ``tendons="compliant"``."""
+    if request.param == "default":
+        return gait2d
+    return Gait2D(toes=True) if request.param == "toes" else Gait2D(tendons="compliant")
+
+
+def _s(view, q: np.ndarray, qd: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """The model's extra muscle states in equilibrium at (q, qdot, a) (compliant tendons; none when rigid)."""
+    return np.asarray(view.muscle_state_initial(q=q, qdot=qd, a=a)["s"]).ravel()
+
+
+def _muscle_forces(view, q: np.ndarray, qd: np.ndarray, a: np.ndarray) -> dict:
+    """``muscle_forces`` at (q, qdot, a) with the muscle states of :func:`_s` (tendon at rest)."""
+    s = _s(view, q, qd, a)
+    return view.muscle_forces(q=q, qdot=qd, a=a, s=s, sdot=np.zeros(s.size))
 
 
 @pytest.fixture(scope="module")
@@ -119,10 +133,10 @@ def test_moment_arm_signs_in_neutral_pose(model: Gait2D, view) -> None:
     assert np.all(R[:, :3] == 0.0)
 
 
-def test_muscle_force_curves_and_rigid_tendon(model: Gait2D, view) -> None:
+def test_muscle_force_curves(model: Gait2D, view) -> None:
     q = np.zeros(view.nq)
-    F0 = np.asarray(view.muscle_forces(q, np.zeros(view.nq), np.zeros(view.nm))[0]).ravel()
-    F1 = np.asarray(view.muscle_forces(q, np.zeros(view.nq), np.ones(view.nm))[0]).ravel()
+    F0 = np.asarray(_muscle_forces(view, q, np.zeros(view.nq), np.zeros(view.nm))["F"]).ravel()
+    F1 = np.asarray(_muscle_forces(view, q, np.zeros(view.nq), np.ones(view.nm))["F"]).ravel()
     Fmax = np.array([m.max_isometric_force for m in model.parameters().muscles])
     assert np.all(F1 > F0)
     assert np.all(F1 - F0 <= Fmax * 1.01)  # at most F_max * f_L * f_V(0) * cos(alpha)
@@ -130,8 +144,8 @@ def test_muscle_force_curves_and_rigid_tendon(model: Gait2D, view) -> None:
     qd = np.zeros(view.nq)
     qd[model.coordinate_names().index("knee_angle_r")] = 2.0  # knee extending: vasti shorten
     iv = model.muscle_names().index("vasti_r")
-    Fs = np.asarray(view.muscle_forces(q, qd, np.ones(view.nm))[0]).ravel()[iv]
-    Fl = np.asarray(view.muscle_forces(q, -qd, np.ones(view.nm))[0]).ravel()[iv]
+    Fs = np.asarray(_muscle_forces(view, q, qd, np.ones(view.nm))["F"]).ravel()[iv]
+    Fl = np.asarray(_muscle_forces(view, q, -qd, np.ones(view.nm))["F"]).ravel()[iv]
     assert Fs < F1[iv] < Fl
 
 
@@ -166,13 +180,14 @@ def test_mujoco_applies_the_documented_muscle_model(model: Gait2D, view) -> None
     a = np.random.default_rng(5).uniform(0, 1, view.nm)
     d = mujoco.MjData(mv.model)
     for q, qd in zip(Q, Qd):
-        qfrc, F = mv.applied_forces(mv.q_to_qpos(q), mv.qdot_to_qvel(qd), a)
+        s = _s(view, q, qd, a)
+        qfrc, F = mv.applied_forces(mv.q_to_qpos(q), mv.qdot_to_qvel(qd), a, s)
         d.qpos[:], d.qvel[:] = mv.q_to_qpos(q), mv.qdot_to_qvel(qd)
         mujoco.mj_forward(mv.model, d)  # qfrc_passive: MuJoCo joint springs/dampers (toes variant's MTP)
-        _, tau_m, tau_p, _ = view.joint_torques(q, qd, a, np.zeros(view.na))
-        np.testing.assert_allclose(mv.qvel_to_qdot(qfrc + d.qfrc_passive), np.asarray(tau_m + tau_p).ravel(),
-                                   rtol=1e-12, atol=1e-9)
-        np.testing.assert_allclose(F, np.asarray(view.muscle_forces(q, qd, a)[0]).ravel(), rtol=1e-12)
+        jt = view.joint_torques(q=q, qdot=qd, a=a, a_torque=np.zeros(view.na), s=s)
+        np.testing.assert_allclose(mv.qvel_to_qdot(qfrc + d.qfrc_passive),
+                                   np.asarray(jt["tau_muscle"] + jt["tau_passive"]).ravel(), rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(F, np.asarray(_muscle_forces(view, q, qd, a)["F"]).ravel(), rtol=1e-12)
 
 
 # ------------------------------------------------------------- contact
@@ -309,9 +324,15 @@ def test_mirror_maps_right_stance_to_left_stance(model: Gait2D, view) -> None:
     np.testing.assert_allclose(np.asarray(grf_lm).ravel(), np.asarray(grf_r).ravel(), rtol=1e-12)
     np.testing.assert_allclose(np.asarray(grf_rm).ravel(), np.asarray(grf_l).ravel(), atol=1e-9)
     # muscle forces of the mirrored state are the mirrored muscle forces
-    F = np.asarray(view.muscle_forces(q, qd, a)[0]).ravel()
-    Fm = np.asarray(view.muscle_forces(qm, qdm, am)[0]).ravel()
-    np.testing.assert_allclose(Fm, mir.apply("F_muscle", F), rtol=1e-12)
+    s = _s(view, q, qd, a)
+    sdot = np.linspace(-2.0, 2.0, s.size)
+    sm, sdm = mir.apply("s", s), mir.apply("sdot", sdot)
+    np.testing.assert_allclose(_s(view, qm, qdm, am), sm, rtol=1e-12, atol=1e-12)
+    mf = view.muscle_forces(q=q, qdot=qd, a=a, s=s, sdot=sdot)
+    mfm = view.muscle_forces(q=qm, qdot=qdm, a=am, s=sm, sdot=sdm)
+    for name, sig in (("F", "F_muscle"), ("vM", "vM"), ("lMtilde", "lMtilde")):
+        np.testing.assert_allclose(np.asarray(mfm[name]).ravel(), mir.apply(sig, np.asarray(mf[name]).ravel()),
+                                   rtol=1e-12, atol=1e-12, err_msg=name)
     np.testing.assert_allclose(
         np.asarray(view.actuator_torques(atm)).ravel(), mir.apply("tau", np.asarray(view.actuator_torques(a_t)).ravel())
     )
@@ -352,8 +373,12 @@ def test_invalid_subject_is_an_input_error() -> None:
 def test_metabolic_rate_is_positive_and_grows_with_excitation(model: Gait2D, view) -> None:
     Q, Qd, _ = _random_states(model, 20, seed=7)
     for q, qd in zip(Q, Qd):
-        lo = np.asarray(view.metabolic(q, qd, np.full(view.nm, 0.1), np.full(view.nm, 0.1))[0]).ravel()
-        hi = np.asarray(view.metabolic(q, qd, np.full(view.nm, 0.6), np.full(view.nm, 0.6))[0]).ravel()
+        def edot(level: float, q=q, qd=qd) -> np.ndarray:
+            a = np.full(view.nm, level)
+            s = _s(view, q, qd, a)
+            return np.asarray(view.metabolic(q=q, qdot=qd, a=a, e=a, s=s, sdot=np.zeros(s.size))["edot"]).ravel()
+
+        lo, hi = edot(0.1), edot(0.6)
         assert np.all(lo > 0) and np.all(hi > 0)
         assert hi.sum() > lo.sum()
 
@@ -392,11 +417,11 @@ def test_dynamics_residual_is_inverse_dynamics_minus_joint_torques(model: Gait2D
     at = np.array([0.1, -0.2, 0.3])
     for q, qd, qdd in zip(Q, Qd, Qdd):
         f = view.contact(q, qd)[0]
+        s = _s(view, q, qd, a)
         tau_id = np.asarray(view.inverse_dynamics(q, qd, qdd, f)).ravel()
-        tau = np.asarray(view.joint_torques(q, qd, a, at)[0]).ravel()
-        np.testing.assert_allclose(
-            np.asarray(view.dynamics_residual(q, qd, qdd, a, at)).ravel(), tau_id - tau, rtol=1e-10, atol=1e-8
-        )
+        tau = np.asarray(view.joint_torques(q=q, qdot=qd, a=a, a_torque=at, s=s)["tau"]).ravel()
+        res = view.dynamics_residual(q=q, qdot=qd, qddot=qdd, a=a, a_torque=at, s=s)["residual"]
+        np.testing.assert_allclose(np.asarray(res).ravel(), tau_id - tau, rtol=1e-10, atol=1e-8)
 
 
 def test_plugin_rules(model: Gait2D) -> None:
@@ -405,6 +430,7 @@ def test_plugin_rules(model: Gait2D) -> None:
     assert not hasattr(clone, "casadi_view_")
     assert clone.get_params() == {
         "body_mass": 75.0, "height": 1.75, "parameter_file": None, "name_prefix": "", "toes": model.toes,
+        "tendons": model.tendons,
     }
     assert model.capabilities == frozenset({"casadi", "mujoco"})
 

@@ -7,9 +7,9 @@ import pytest
 from paretogait_plugins.models.gait2d import Gait2D
 
 
-@pytest.fixture(scope="module")
-def model():
-    return Gait2D()
+@pytest.fixture(scope="module", params=["rigid", "compliant"])
+def model(request):
+    return Gait2D(tendons=request.param)
 
 
 def random_states(model, n, seed=0):
@@ -30,11 +30,17 @@ def rel(x, ref):
 def assert_forward_step_is_the_casadi_view(model, n=200, seed=0):
     view = model.casadi_view()
     step = model.forward_step()
-    worst = {"tau_applied": 0.0, "F": 0.0, "lMtilde": 0.0, "adot": 0.0}
+    worst = {"tau_applied": 0.0, "F": 0.0, "lMtilde": 0.0, "adot": 0.0, "sdot": 0.0}
+    rng = np.random.default_rng(seed + 100)
     for q, qd, a, e in random_states(model, n, seed):
-        got = step.forces(q=q, qdot=qd, a=a)
-        ff = view.forward_forces(q=q, qdot=qd, a=a)
-        mf = view.muscle_forces(q=q, qdot=qd, a=a)
+        # the muscle states (compliant tendons) off their equilibrium, so that they move
+        s = np.asarray(view.muscle_state_initial(q=q, qdot=qd, a=a)["s"]).ravel() * rng.uniform(0.5, 1.5)
+        got = step.forces(q=q, qdot=qd, a=a, s=s)
+        ff = view.forward_forces(q=q, qdot=qd, a=a, s=s)
+        mf = view.muscle_forces(q=q, qdot=qd, a=a, s=s, sdot=np.zeros(s.size))
+        sd = step.muscle_state(q=q, qdot=qd, a=a, s=s, dt=0.002)["sdot"]
+        worst["sdot"] = max(worst["sdot"], rel(sd, view.muscle_state_step(q=q, qdot=qd, a=a, s=s, dt=0.002)["sdot"])
+                            if s.size else 0.0)
         worst["tau_applied"] = max(worst["tau_applied"], rel(got["tau_applied"], ff["tau_applied"]))
         worst["F"] = max(worst["F"], rel(got["F"], ff["F"]))
         worst["lMtilde"] = max(worst["lMtilde"], rel(got["lMtilde"], mf["lMtilde"]))
@@ -51,7 +57,7 @@ def test_forward_step_equals_the_casadi_view_over_the_joint_ranges(model):
 
 def test_a_changed_muscle_parameter_reaches_the_forward_step_with_no_second_edit(model, tmp_path):
     """Another subject (forces scale with body mass) and a parameter file with one muscle changed."""
-    heavy = Gait2D(body_mass=90.0)
+    heavy = Gait2D(body_mass=90.0, tendons=model.tendons)
     assert heavy.forward_step().forces.path != model.forward_step().forces.path  # a new cache entry
     assert_forward_step_is_the_casadi_view(heavy, n=20, seed=1)
     text = model.parameter_path().read_text()
@@ -60,8 +66,11 @@ def test_a_changed_muscle_parameter_reaches_the_forward_step_with_no_second_edit
     key, value = text[i:j].split("=")
     edited = tmp_path / "parameters.toml"
     edited.write_text(text[:i] + f"{key}= {float(value) * 1.5}" + text[j:])
-    other = Gait2D(parameter_file=str(edited))
+    other = Gait2D(parameter_file=str(edited), tendons=model.tendons)
     assert other.parameters().muscles[0].max_isometric_force != model.parameters().muscles[0].max_isometric_force
     q, qd, a, _ = next(random_states(model, 1, seed=2))
-    assert rel(other.forward_step().forces(q=q, qdot=qd, a=a)["F"], model.forward_step().forces(q=q, qdot=qd, a=a)["F"]) > 1e-3
+    s = np.asarray(model.casadi_view().muscle_state_initial(q=q, qdot=qd, a=a)["s"]).ravel()
+    # compliant tendons: F = F_max F~T, so a 1.5 x F_max shows at the same normalised tendon force
+    assert rel(other.forward_step().forces(q=q, qdot=qd, a=a, s=s)["F"],
+               model.forward_step().forces(q=q, qdot=qd, a=a, s=s)["F"]) > 1e-3
     assert_forward_step_is_the_casadi_view(other, n=20, seed=3)

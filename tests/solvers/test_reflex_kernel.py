@@ -31,7 +31,7 @@ def test_simulated_forces_and_activations_are_the_casadi_views(gait2d, walked):
     assert res.status == "completed" and len(res.time) == 300
     view = gait2d.casadi_view()
     n = len(res.time)
-    F = np.asarray(view.forward_forces.map(n)(res.q.T, res.qdot.T, res.a.T)[1]).T
+    F = np.asarray(view.forward_forces.map(n)(q=res.q.T, qdot=res.qdot.T, a=res.a.T, s=np.zeros((0, n)))["F"]).T
     np.testing.assert_allclose(res.F, F, rtol=1e-9, atol=1e-9 * np.abs(F).max())
     adot = np.asarray(view.activation_dynamics.map(n - 1)(res.e[:-1].T, res.a[:-1].T)).T
     np.testing.assert_allclose(res.a[1:], res.a[:-1] + 0.002 * adot, rtol=0, atol=1e-12)
@@ -54,9 +54,10 @@ def test_metabolic_rate_of_the_record_is_the_casadi_views(gait2d):
                            fsm_state=np.zeros((n, 2), dtype=int), status="completed", time_reached=n * 0.002,
                            distance=0.0)
     got = FastSignals(gait2d, ("edot", "lMtilde", "q"))(res, np.arange(n))
-    want = np.asarray(view.metabolic.map(n)(q.T, qd.T, a.T, e.T)[0])
+    z0 = np.zeros((0, n))
+    want = np.asarray(view.metabolic.map(n)(q=q.T, qdot=qd.T, a=a.T, e=e.T, s=z0, sdot=z0)["edot"])
     np.testing.assert_allclose(got["edot"], want, rtol=1e-9, atol=1e-9 * np.abs(want).max())
-    lM = np.asarray(view.muscle_forces.map(n)(q.T, qd.T, a.T)[1])
+    lM = np.asarray(view.muscle_forces.map(n)(q=q.T, qdot=qd.T, a=a.T, s=z0, sdot=z0)["lMtilde"])
     np.testing.assert_allclose(got["lMtilde"], lM, rtol=1e-12, atol=1e-12)
     np.testing.assert_array_equal(got["q"], q.T)
 
@@ -91,7 +92,8 @@ def test_controller_stepper_follows_the_kernel_run(gait2d, walked):
     st = ControllerStepper(ctrl)
     view = gait2d.casadi_view()
     n = len(res.time)
-    lM = np.asarray(view.muscle_forces.map(n)(res.q.T, res.qdot.T, res.a.T)[1]).T
+    z0 = np.zeros((0, n))
+    lM = np.asarray(view.muscle_forces.map(n)(q=res.q.T, qdot=res.qdot.T, a=res.a.T, s=z0, sdot=z0)["lMtilde"]).T
     rs = ReflexSimulation(gait2d, timestep=0.002)
     m = rs.view.model
     import mujoco

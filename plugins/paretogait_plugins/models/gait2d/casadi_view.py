@@ -87,6 +87,10 @@ class CasadiView:
         "torque_activation_dynamics",
         "metabolic",
         "forward_forces",
+        "muscle_state_residual",
+        "muscle_state_dynamics",
+        "muscle_state_step",
+        "muscle_state_initial",
         "signals",
     )
 
@@ -115,6 +119,65 @@ def _sym(ca: Any, name: str, n: int) -> Any:
     return ca.SX.sym(name, n)
 
 
+def _muscle_state_functions(F: dict[str, Any], P: Parameters, q: Any, qdot: Any, a: Any, s: Any, sdot: Any, *,
+                            hill: Any, lMT: Any, vMT: Any, geometry: dict[str, Any]) -> None:
+    """The Functions of the extra muscle states ``s`` (compliant tendons: F~T; none with rigid tendons).
+
+    * ``muscle_state_residual(q, qdot, a, s, sdot)``: the Hill equilibrium (implicit, collocation);
+    * ``muscle_state_dynamics(q, qdot, a, s) -> sdot``: the same equilibrium solved for the fibre
+      velocity (:func:`.muscles.solve_fibre_velocity`, unrolled Newton steps), hence ``sdot``
+      (explicit, forward simulation); its residual is 0 to round-off;
+    * ``muscle_state_step(q, qdot, a, s, dt) -> sdot``: the rate of one linearly implicit
+      (Rosenbrock-Euler) step ``s + dt sdot = s + dt (1 - dt J)^-1 f`` with ``f`` the explicit
+      dynamics and ``J = df/ds`` (diagonal: each tendon's own), kept at ``s >= 0``; stable at the
+      forward simulation's 2 ms where explicit Euler is not (passive muscles: |J| ~ 10^4 1/s);
+    * ``muscle_state_initial(q, qdot, a) -> s``: the tendon force in equilibrium with a tendon
+      of constant length (``sdot = 0``), by Newton steps from the rigid-tendon force.
+    """
+    import casadi as ca
+
+    mm = P.muscle_model
+    beta = mm["fiber_damping"]
+    n_s = s.numel()
+    dt = ca.SX.sym("dt")
+    if n_s:
+        kT = ca.DM([m.tendon_stiffness for m in P.muscles])
+        shift = _muscles.tendon_shift(kT)
+        lts, width, lopt, vmax = geometry["lts"], geometry["width"], geometry["lopt"], geometry["vmax"]
+        lM, cos_alpha, _ = _muscles.compliant_fibre(lMT, vMT, s, ca.SX.zeros(n_s), lts=lts, width=width,
+                                                    kT=kT, shift=shift)
+        lMt = lM / lopt
+        c = a * _muscles.active_force_length(lMt)
+        r = s / cos_alpha - _muscles.passive_force_length(lMt)
+        v_tilde = _muscles.solve_fibre_velocity(c, r, beta, int(mm.get("fiber_velocity_newton_steps", 6)))
+        vT = vMT - v_tilde * vmax * lopt / cos_alpha
+        f = vT * _muscles.tendon_stiffness_slope(s, kT, shift) / lts
+        J = ca.diag(ca.jacobian(f, s))
+        s_next = ca.fmax(s + dt * f / (1.0 - dt * ca.fmin(J, 0.0)), 0.0)
+        step = (s_next - s) / dt
+        # the rigid tendon's normalised force as the start of the equilibrium solve
+        lM_r, cos_r, vM_r = _muscles.rigid_fibre(lMT, vMT, lts=lts, width=width)
+        v_r, l_r = vM_r / (vmax * lopt), lM_r / lopt
+        s0 = ca.fmax(_muscles.fibre_force(a, _muscles.active_force_length(l_r), _muscles.force_velocity(v_r),
+                                          _muscles.passive_force_length(l_r), v_r, beta) * cos_r, 0.0)
+        R_static = ca.substitute(hill, sdot, ca.DM.zeros(n_s))
+        dR = ca.diag(ca.jacobian(R_static, s))
+        newton = ca.Function("newton", [q, qdot, a, s], [ca.fmax(s - R_static / dR, 0.0)])
+        s_init = s0
+        for _ in range(int(mm.get("tendon_equilibrium_newton_steps", 6))):
+            s_init = newton(q, qdot, a, s_init)
+    else:
+        f = step = s_init = ca.SX(0, 1)
+    F["muscle_state_residual"] = ca.Function(
+        "muscle_state_residual", [q, qdot, a, s, sdot], [hill], ["q", "qdot", "a", "s", "sdot"], ["residual"])
+    F["muscle_state_dynamics"] = ca.Function(
+        "muscle_state_dynamics", [q, qdot, a, s], [f], ["q", "qdot", "a", "s"], ["sdot"])
+    F["muscle_state_step"] = ca.Function(
+        "muscle_state_step", [q, qdot, a, s, dt], [step], ["q", "qdot", "a", "s", "dt"], ["sdot"])
+    F["muscle_state_initial"] = ca.Function(
+        "muscle_state_initial", [q, qdot, a], [s_init], ["q", "qdot", "a"], ["s"])
+
+
 def build_casadi_view(params: Parameters) -> CasadiView:
     import casadi as ca
 
@@ -131,6 +194,12 @@ def build_casadi_view(params: Parameters) -> CasadiView:
     a_t = _sym(ca, "a_torque", na)
     e_t = _sym(ca, "e_torque", na)
     f_sph = ca.SX.sym("f_sphere", 2, ns)
+    # extra muscle states (compliant tendons: the normalised tendon forces) and their rates;
+    # size 0 with rigid tendons, so every Function has the same inputs for both variants
+    compliant = P.tendons == "compliant"
+    n_s = nm if compliant else 0
+    s_m = _sym(ca, "s", n_s)
+    sdot_m = _sym(ca, "sdot", n_s)
     F: dict[str, Any] = {}
 
     # --------------------------------------------------------------- kinematics
@@ -225,27 +294,41 @@ def build_casadi_view(params: Parameters) -> CasadiView:
     lts = ca.DM([m.tendon_slack_length for m in P.muscles])
     width = ca.DM([m.optimal_fiber_length * np.sin(m.pennation_angle) for m in P.muscles])
     vmax = ca.DM([m.max_contraction_velocity for m in P.muscles])
+    beta = mm["fiber_damping"]
     vMT = -ca.mtimes(R, qdot)
-    lM = ca.sqrt((lMT - lts) ** 2 + width**2)
-    cos_alpha = (lMT - lts) / lM
+    if compliant:
+        # De Groote 2016 compliant tendon: the normalised tendon force s = F~T is the state
+        kT = ca.DM([m.tendon_stiffness for m in P.muscles])
+        shift = _muscles.tendon_shift(kT)
+        lM, cos_alpha, vM = _muscles.compliant_fibre(lMT, vMT, s_m, sdot_m, lts=lts, width=width, kT=kT, shift=shift)
+    else:
+        lM, cos_alpha, vM = _muscles.rigid_fibre(lMT, vMT, lts=lts, width=width)
     lMtilde = lM / lopt
-    vM = vMT * cos_alpha
     vMtilde = vM / (vmax * lopt)
     fL = _muscles.active_force_length(lMtilde)
     fV = _muscles.force_velocity(vMtilde)
     fPE = _muscles.passive_force_length(lMtilde)
     F_ce = Fmax * a * fL * fV
     F_pass = Fmax * fPE
-    F_fibre = F_ce + F_pass + Fmax * mm["fiber_damping"] * vMtilde
-    F_mus = F_fibre * cos_alpha
+    if compliant:
+        F_mus = Fmax * s_m
+        hill = _muscles.hill_residual(a, fL, fV, fPE, vMtilde, s_m, cos_alpha, beta)
+    else:
+        # (F_ce + F_pass + F_max beta v~) cos(alpha): fibre_force times F_max, summed in this
+        # order so that the rigid model stays bit for bit what it was
+        F_fibre = F_ce + F_pass + Fmax * beta * vMtilde
+        F_mus = F_fibre * cos_alpha
+        hill = ca.SX(0, 1)
     tau_muscle = ca.mtimes(R.T, F_mus)
     F["muscle_forces"] = ca.Function(
         "muscle_forces",
-        [q, qdot, a],
+        [q, qdot, a, s_m, sdot_m],
         [F_mus, lMtilde, vM, vMtilde, F_ce, F_pass, fL, lMT, vMT, tau_muscle],
-        ["q", "qdot", "a"],
+        ["q", "qdot", "a", "s", "sdot"],
         ["F", "lMtilde", "vM", "vMtilde", "F_ce", "F_pass", "f_L", "lMT", "vMT", "tau_muscle"],
     )
+    _muscle_state_functions(F, P, q, qdot, a, s_m, sdot_m, hill=hill, lMT=lMT, vMT=vMT,
+                            geometry={"lts": lts, "width": width, "lopt": lopt, "vmax": vmax})
 
     # --------------------------------------------------------------- passive, actuators
     tp = []
@@ -271,9 +354,9 @@ def build_casadi_view(params: Parameters) -> CasadiView:
     tau = tau_muscle + tau_passive + tau_act
     F["joint_torques"] = ca.Function(
         "joint_torques",
-        [q, qdot, a, a_t],
+        [q, qdot, a, a_t, s_m],
         [tau, tau_muscle, tau_passive, tau_act],
-        ["q", "qdot", "a", "a_torque"],
+        ["q", "qdot", "a", "a_torque", "s"],
         ["tau", "tau_muscle", "tau_passive", "tau_actuator"],
     )
     # What the MuJoCo view applies through qfrc_applied: everything but the joint springs and
@@ -288,16 +371,16 @@ def build_casadi_view(params: Parameters) -> CasadiView:
             lin[i] = spec.get("stiffness", 0.0) * q[i] + spec["damping"] * qdot[i]
         tau_applied = tau_applied + lin
     F["forward_forces"] = ca.Function(
-        "forward_forces", [q, qdot, a], [tau_applied, F_mus], ["q", "qdot", "a"], ["tau_applied", "F"]
+        "forward_forces", [q, qdot, a, s_m], [tau_applied, F_mus], ["q", "qdot", "a", "s"], ["tau_applied", "F"]
     )
 
     # --------------------------------------------------------------- implicit dynamics
     residual = ca.substitute(tau_id, f_sph, f_contact) - tau
     F["dynamics_residual"] = ca.Function(
         "dynamics_residual",
-        [q, qdot, qddot, a, a_t],
+        [q, qdot, qddot, a, a_t, s_m],
         [residual],
-        ["q", "qdot", "qddot", "a", "a_torque"],
+        ["q", "qdot", "qddot", "a", "a_torque", "s"],
         ["residual"],
     )
 
@@ -320,9 +403,9 @@ def build_casadi_view(params: Parameters) -> CasadiView:
     )
     F["metabolic"] = ca.Function(
         "metabolic",
-        [q, qdot, a, e],
+        [q, qdot, a, e, s_m, sdot_m],
         [edot, Adot, Mdot, Sdot, Wdot],
-        ["q", "qdot", "a", "e"],
+        ["q", "qdot", "a", "e", "s", "sdot"],
         ["edot", "Adot", "Mdot", "Sdot", "Wdot"],
     )
 
@@ -352,11 +435,14 @@ def build_casadi_view(params: Parameters) -> CasadiView:
         "edot": edot,
         "com": kin.whole_body_com(),
     }
+    if compliant:  # the muscle states and their rates (rigid tendons have none: no signal)
+        sig["s"] = s_m
+        sig["sdot"] = sdot_m
     F["signals"] = ca.Function(
         "signals",
-        [q, qdot, qddot, a, e, a_t, e_t],
+        [q, qdot, qddot, a, e, a_t, e_t, s_m, sdot_m],
         list(sig.values()),
-        ["q", "qdot", "qddot", "a", "e", "a_torque", "e_torque"],
+        ["q", "qdot", "qddot", "a", "e", "a_torque", "e_torque", "s", "sdot"],
         list(sig),
         {"allow_duplicate_io_names": True},  # outputs q, a... echo inputs by design
     )

@@ -11,6 +11,7 @@ For a symmetric half gait cycle of duration T at speed v (Falisse et al.
     q(T)    = mirror.q(q(0)) + [v T, 0, ..., 0]   (pelvis_tx advances)
     qdot(T) = mirror.q(qdot(0))
     a(T)    = mirror.muscles(a(0)),   a_torque(T) = mirror.torque_actuators(a_torque(0))
+    s(T)    = mirror.apply("s", s(0))   (compliant tendons: the tendon forces, like the muscles)
 
 and a full cycle is the half cycle followed by its mirror.  ``apply`` and
 ``matrix`` work on any named signal (``q``, ``qdot``, ``qddot``, ``tau``...,
@@ -54,6 +55,8 @@ class Mirror:
     coordinate_names: tuple[str, ...]
     muscle_names: tuple[str, ...]
     torque_actuator_names: tuple[str, ...]
+    #: the extra muscle states (``s``, ``sdot``; compliant tendons: one per muscle), none by default
+    muscle_state_names: tuple[str, ...] = ()
 
     @property
     def q_perm(self) -> np.ndarray:
@@ -83,6 +86,11 @@ class Mirror:
     _Q_SIGNALS = ("q", "qdot", "qddot", "tau", "tau_passive", "tau_muscle", "tau_actuator")
     _M_SIGNALS = ("a", "e", "adot", "F_muscle", "edot", "lMtilde", "vM", "vMtilde")
     _A_SIGNALS = ("a_torque", "e_torque")
+    _S_SIGNALS = ("s", "sdot")
+
+    @property
+    def state_perm(self) -> np.ndarray:
+        return mirror_permutation(self.muscle_state_names)
 
     def perm_sign(self, signal: str) -> tuple[np.ndarray, np.ndarray]:
         if signal in self._Q_SIGNALS:
@@ -91,6 +99,8 @@ class Mirror:
             return self.muscle_perm, self.muscle_sign
         if signal in self._A_SIGNALS:
             return self.actuator_perm, self.actuator_sign
+        if signal in self._S_SIGNALS:
+            return self.state_perm, np.ones(len(self.muscle_state_names))
         raise KeyError(f"no channel mirror for signal {signal!r}")
 
     def matrix(self, signal: str) -> np.ndarray:

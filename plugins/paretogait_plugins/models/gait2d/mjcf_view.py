@@ -223,11 +223,14 @@ class MujocoView:
         # Zero-copy evaluation of forward_forces (CasADi FunctionBuffer): about
         # 13 us per call against about 50 us for a plain call on NumPy arrays.
         nq, nm = len(params.coordinates), len(params.muscles)
+        self.n_states = casadi_view.muscle_state_dynamics.numel_out(0)  # extra muscle states (compliant tendons)
         self._q, self._qd, self._a = self._locked_q.copy(), np.zeros(nq), np.zeros(nm)
+        self._s = np.zeros(self.n_states)
         self._tau, self._F = np.zeros(nq), np.zeros(nm)
         buf, self._eval = casadi_view.forward_forces.buffer()
-        for i, arr in enumerate((self._q, self._qd, self._a)):
-            buf.set_arg(i, memoryview(arr))
+        for i, arr in enumerate((self._q, self._qd, self._a, self._s)):
+            if arr.size:
+                buf.set_arg(i, memoryview(arr))
         buf.set_res(0, memoryview(self._tau))
         buf.set_res(1, memoryview(self._F))
         self._buffer = buf
@@ -258,8 +261,9 @@ class MujocoView:
         return qd
 
     # ------------------------------------------------------------ forces
-    def applied_forces(self, qpos: np.ndarray, qvel: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(``qfrc`` in MuJoCo dof order, muscle forces F) for activations ``a``.
+    def applied_forces(self, qpos: np.ndarray, qvel: np.ndarray, a: np.ndarray,
+                       s: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(``qfrc`` in MuJoCo dof order, muscle forces F) for activations ``a`` and muscle states ``s``.
 
         ``qfrc`` = muscle torques ``R^T F`` + passive joint torques, from the
         CasADi view's ``forward_forces``.  Not thread safe (shared buffers).
@@ -267,14 +271,17 @@ class MujocoView:
         self._q[self._ours] = np.asarray(qpos)[self.qpos_index]
         self._qd[self._ours] = np.asarray(qvel)[self.dof_index]
         self._a[:] = a
+        if self.n_states:
+            self._s[:] = s
         self._eval()
         qfrc = np.zeros(self.model.nv)
         qfrc[self.dof_index] = self._tau[self._ours]
         return qfrc, self._F.copy()
 
-    def apply_forces(self, data: Any, a: np.ndarray) -> np.ndarray:
-        """Write muscle + passive torques for activations ``a`` into ``data.qfrc_applied``; return F."""
-        qfrc, F = self.applied_forces(data.qpos, data.qvel, a)
+    def apply_forces(self, data: Any, a: np.ndarray, s: np.ndarray | None = None) -> np.ndarray:
+        """Write muscle + passive torques for activations ``a`` (muscle states ``s``) into
+        ``data.qfrc_applied``; return F."""
+        qfrc, F = self.applied_forces(data.qpos, data.qvel, a, s)
         data.qfrc_applied[:] = qfrc
         return F
 
@@ -320,10 +327,12 @@ class Simulator:
     """Forward simulation of gait2d in MuJoCo with the documented muscle model.
 
     State: MuJoCo ``data`` (q, qdot, torque-actuator activations in
-    ``data.act``) plus the muscle activations ``a`` (NumPy).  ``step(e,
-    e_torque)`` advances one MuJoCo time step: forces from the current state
-    and activations, ``mj_step``, then explicit Euler on the De Groote
-    activation dynamics.
+    ``data.act``) plus the muscle activations ``a`` and the extra muscle
+    states ``s`` (compliant tendons: F~T; empty with rigid tendons), NumPy.
+    ``step(e, e_torque)`` advances one MuJoCo time step: forces from the
+    current state and activations, ``mj_step``, then explicit Euler on the De
+    Groote activation dynamics and the CasADi view's ``muscle_state_step``
+    on ``s`` (both at the state before the step).
     """
 
     def __init__(self, view: MujocoView) -> None:
@@ -333,6 +342,7 @@ class Simulator:
         self.model = view.model
         self.data = mujoco.MjData(view.model)
         self.a = np.full(len(view.params.muscles), 0.01)
+        self.s = np.zeros(view.n_states)
         self.F = np.zeros(len(view.params.muscles))
         self._mj_step = mujoco.mj_step
         nm = len(view.params.muscles)
@@ -350,7 +360,9 @@ class Simulator:
         qdot: np.ndarray | None = None,
         a: np.ndarray | None = None,
         a_torque: np.ndarray | None = None,
+        s: np.ndarray | None = None,
     ) -> None:
+        """``s``: the extra muscle states; ``None``: the CasADi view's ``muscle_state_initial``."""
         import mujoco
 
         mujoco.mj_resetData(self.model, self.data)
@@ -358,6 +370,13 @@ class Simulator:
         if qdot is not None:
             self.data.qvel[:] = self.view.qdot_to_qvel(qdot)
         self.a = np.full(len(self.view.params.muscles), 0.01) if a is None else np.array(a, dtype=float)
+        if s is not None:
+            self.s = np.array(s, dtype=float).reshape(self.view.n_states)
+        elif self.view.n_states:
+            self.s = np.asarray(self.view.casadi.muscle_state_initial(
+                q=self.q, qdot=self.qdot, a=self.a)["s"], dtype=float).ravel()
+        else:
+            self.s = np.zeros(0)
         if a_torque is not None and self.model.na:
             self.data.act[:] = a_torque
         mujoco.mj_forward(self.model, self.data)
@@ -375,13 +394,20 @@ class Simulator:
         current state and activations, when the caller has already computed them."""
         d = self.data
         if forces is None:
-            self.F = self.view.apply_forces(d, self.a)
+            self.F = self.view.apply_forces(d, self.a, self.s)
         else:
             d.qfrc_applied[:] = forces[0]
             self.F = forces[1]
         if e_torque is not None:
             d.ctrl[:] = e_torque
+        dt = self.model.opt.timestep
+        sdot = None
+        if self.view.n_states:
+            sdot = np.asarray(self.view.casadi.muscle_state_step(
+                q=self.q, qdot=self.qdot, a=self.a, s=self.s, dt=dt)["sdot"], dtype=float).ravel()
         self._mj_step(self.model, d)
+        if sdot is not None:
+            self.s = self.s + dt * sdot
         self.a = self.a + self.model.opt.timestep * self.activation_rate(np.asarray(e, dtype=float), self.a)
 
     @property

@@ -37,9 +37,10 @@ def default_parameter_file() -> Path:
 
 
 def planar_signals(q: tuple[str, ...], mus: tuple[str, ...], act: tuple[str, ...],
-                   arms: tuple[str, ...] = ()) -> dict[str, SignalInfo]:
+                   arms: tuple[str, ...] = (), states: tuple[str, ...] = ()) -> dict[str, SignalInfo]:
     """The signals of a planar model built by gait2d's views (``q`` starts with the two
-    base translations); the ``*_arms`` signals only when the model has arm actuators."""
+    base translations); the ``*_arms`` signals only when the model has arm actuators, ``s``
+    and ``sdot`` only when it has extra muscle states (``states``: compliant tendons)."""
     qu = ["m" if c in q[:2] else "rad" for c in q]
     grf = ("Fx", "Fy")
     S = SignalInfo
@@ -72,6 +73,11 @@ def planar_signals(q: tuple[str, ...], mus: tuple[str, ...], act: tuple[str, ...
         S("edot", "W", mus, "metabolic energy rate per muscle (Bhargava et al. 2004, smooth)"),
         S("com", "m", ("x", "y"), "whole-body centre of mass"),
     ]
+    if states:
+        out += [
+            S("s", "1", states, "normalised tendon forces F~T (compliant tendons, De Groote 2016)"),
+            S("sdot", "1/s", states, "time derivative of the normalised tendon forces"),
+        ]
     return {s.name: s for s in out}
 
 
@@ -92,6 +98,12 @@ class Gait2D(GaitModel):
       and a passive MTP spring and damper (``[toes]`` and
       ``[coordinates.mtp_angle]`` in the parameter file; sources in the README).
       ``False`` (default) is the model as before, bit for bit.
+    * ``tendons``: ``"rigid"`` (default, the model as before, bit for bit) or
+      ``"compliant"``: De Groote et al. (2016) compliant tendons, the
+      normalised tendon force of each muscle a muscle state (the layout's
+      ``muscle_states``, named ``FTtilde_<muscle>``), its rate a collocation
+      control and the Hill equilibrium an implicit residual; kT from
+      ``[tendons]`` (35, triceps surae 17.5 as PredSim's gait1018; README).
     * ``name_prefix``: a prefix put before every coordinate, body, contact
       sphere, muscle and torque-actuator name (``""``: the parameter file's
       names).  The physics is unchanged; the contract tests use it to show
@@ -124,12 +136,14 @@ class Gait2D(GaitModel):
         parameter_file: str | None = None,
         name_prefix: str = "",
         toes: bool = False,
+        tendons: str = "rigid",
     ) -> None:
         self.body_mass = body_mass
         self.height = height
         self.parameter_file = parameter_file
         self.name_prefix = name_prefix
         self.toes = toes
+        self.tendons = tendons
 
     # ------------------------------------------------------------ parameters
     def parameter_path(self) -> Path:
@@ -140,7 +154,7 @@ class Gait2D(GaitModel):
         if getattr(self, "params_", None) is None:
             self.params_ = load_parameters(
                 self.parameter_path(), body_mass=self.body_mass, height=self.height, prefix=self.name_prefix,
-                toes=self.toes,
+                toes=self.toes, tendons=self.tendons,
             )
         return self.params_
 
@@ -165,11 +179,18 @@ class Gait2D(GaitModel):
     def arm_actuator_names(self) -> list[str]:
         return [self._name(n) for n in torque_actuator_names_from(self._raw(), toes=self.toes is True) if n.startswith("arm_")]
 
+    def muscle_state_names(self) -> list[str]:
+        """Names of the extra muscle states: ``FTtilde_<muscle>`` with compliant tendons, none with rigid."""
+        if self.tendons != "compliant":
+            return []
+        return [self._name(f"FTtilde_{m}") for m in muscle_names_from(self._raw())]
+
     @property
     def mirror(self) -> Mirror:
         """Left/right mirror map (:class:`~.mirror.Mirror`)."""
         return Mirror(
-            tuple(self.coordinate_names()), tuple(self.muscle_names()), tuple(self.torque_actuator_names())
+            tuple(self.coordinate_names()), tuple(self.muscle_names()), tuple(self.torque_actuator_names()),
+            tuple(self.muscle_state_names()),
         )
 
     @property
@@ -215,6 +236,14 @@ class Gait2D(GaitModel):
             for side in ("r", "l")
         )
         postures = {k: {n(c): float(v) for c, v in p.items()} for k, p in gait.get("postures", {}).items()}
+        states, rates = (), ()
+        if P.tendons == "compliant":
+            tm = P.tendon_model
+            lo, hi = (float(v) for v in tm["force_bounds"])
+            rb = float(tm["rate_bound"])
+            names = self.muscle_state_names()
+            states = tuple(Variable(x, "1", lo, hi, float(tm["force_scale"])) for x in names)
+            rates = tuple(Variable(f"{x}_dot", "1/s", -rb, rb, float(tm["rate_scale"])) for x in names)
         return Layout(
             coordinates=coords,
             muscles=tuple(m.name for m in P.muscles),
@@ -227,6 +256,9 @@ class Gait2D(GaitModel):
             gravity=float(P.gravity),
             contact_channels=("Fx", "Fy"),
             postures=postures,
+            muscle_states=states,
+            muscle_state_rates=rates,
+            muscle_residuals=tuple(f"hill_{v.name}" for v in states),
         )
 
     def max_muscle_forces(self) -> Any:
@@ -284,7 +316,8 @@ class Gait2D(GaitModel):
     # ------------------------------------------------------------ signals
     def _signals(self) -> dict[str, SignalInfo]:
         return planar_signals(tuple(self.coordinate_names()), tuple(self.muscle_names()),
-                              tuple(self.torque_actuator_names()), tuple(self.arm_actuator_names()))
+                              tuple(self.torque_actuator_names()), tuple(self.arm_actuator_names()),
+                              tuple(self.muscle_state_names()))
 
     def reference_maps(self) -> dict[str, ReferenceMap]:
         deg = math.pi / 180.0

@@ -1,4 +1,4 @@
-"""Hill-type muscles with De Groote et al. (2016) curves and rigid tendons.
+"""Hill-type muscles with De Groote et al. (2016) curves, rigid or compliant tendons.
 
 De Groote F, Kinney AL, Rao AV, Fregly BJ (2016). Evaluation of direct
 collocation optimal control problem formulations for solving the muscle
@@ -20,6 +20,21 @@ with ``l~ = l_M / l_opt``, ``v~ = v_M / (v_max l_opt)`` and fibre damping
 path, so they are consistent with the lengths by construction) and the joint
 torques ``tau = R^T F``.
 
+Compliant tendon (De Groote 2016, "implicit formulation with the tendon force
+as a state"; gait2d's ``tendons = "compliant"``): the normalised tendon force
+``F~T`` is a muscle state, the tendon length follows from the inverse tendon
+curve ``l_T = l_TS l~T(F~T)``, the fibre length from ``l_M cos(alpha) = l_MT -
+l_T`` and the same pennation model, the fibre velocity from ``v_M = cos(alpha)
+(v_MT - v_T)`` with ``v_T = l_TS dF~T/dt / f_T'(l~T)``, and the Hill
+equilibrium
+
+    a f_L(l~) f_V(v~) + f_PE(l~) + beta v~ - F~T / cos(alpha) = 0
+
+holds (an implicit residual in collocation, solved for ``v~`` in forward
+simulation: :func:`solve_fibre_velocity`).  The tendon force is ``F = F_max F~T``.
+Rigid and compliant tendons give the same force when the tendon is stiff
+(tested).
+
 All functions here take and return CasADi expressions (SX); they also accept
 plain floats.
 """
@@ -31,9 +46,18 @@ from typing import Any
 __all__ = [
     "activation_rate",
     "active_force_length",
+    "compliant_fibre",
+    "fibre_force",
     "force_velocity",
+    "force_velocity_inverse",
+    "hill_residual",
     "passive_force_length",
+    "rigid_fibre",
+    "solve_fibre_velocity",
     "tendon_force_length",
+    "tendon_length",
+    "tendon_shift",
+    "tendon_stiffness_slope",
 ]
 
 # De Groote 2016, supplementary material (Gaussian sums, etc.).
@@ -75,16 +99,100 @@ def force_velocity(vM: Any) -> Any:
     return _D1 * ca.log(x + ca.sqrt(x * x + 1.0)) + _D4
 
 
-def tendon_force_length(lT: Any, strain_at_one: float = 0.049) -> Any:
-    """Normalised tendon force f_T(l~_T) = c1 exp(kT (l~_T - c2)) - c3 of De Groote 2016.
+def tendon_shift(kT: Any, kT_reference: float = 35.0) -> Any:
+    """Shift added to f_T so that f_T(1) is that of ``kT_reference`` for any ``kT``.
 
-    Not used by the rigid-tendon dynamics; exposed so that tendon strain can
-    be checked and for a compliant-tendon variant.
+    PredSim ``PreProcessing/getShift.m``: ``shift = (c1 exp(35 (1 - c2)) - c3) -
+    (c1 exp(kT (1 - c2)) - c3)``; 0 for ``kT = 35``.
     """
     ca = _ca()
-    # kT such that f_T = 1 at the given strain (35 at 4.9 %, as in De Groote 2016)
-    kT = ca.log((1.0 + _C3) / _C1) / (1.0 + strain_at_one - _C2)
-    return _C1 * ca.exp(kT * (lT - _C2)) - _C3
+    return _C1 * ca.exp(kT_reference * (1.0 - _C2)) - _C1 * ca.exp(kT * (1.0 - _C2))
+
+
+def tendon_force_length(lT: Any, kT: Any = 35.0, shift: Any = 0.0) -> Any:
+    """Normalised tendon force f_T(l~_T) = c1 exp(kT (l~_T - c2)) - c3 + shift (De Groote 2016).
+
+    ``kT`` 35 (generic): f_T = 1 at 4.7 % strain; ``kT`` 17.5 with
+    ``shift = tendon_shift(17.5)`` (PredSim gait1018's triceps surae): at 9.9 %.
+    """
+    ca = _ca()
+    return _C1 * ca.exp(kT * (lT - _C2)) - _C3 + shift
+
+
+def tendon_length(fT: Any, kT: Any = 35.0, shift: Any = 0.0) -> Any:
+    """Inverse of :func:`tendon_force_length`: l~_T = log((f_T + c3 - shift) / c1) / kT + c2.
+
+    Defined for ``f_T > shift - c3`` (about -0.25): the curve's asymptote.
+    """
+    ca = _ca()
+    return ca.log((fT + _C3 - shift) / _C1) / kT + _C2
+
+
+def tendon_stiffness_slope(fT: Any, kT: Any = 35.0, shift: Any = 0.0) -> Any:
+    """d f_T / d l~_T at the tendon force ``fT``: kT (f_T + c3 - shift) (> 0)."""
+    return kT * (fT + _C3 - shift)
+
+
+def compliant_fibre(lMT: Any, vMT: Any, fT: Any, fT_dot: Any, *, lts: Any, width: Any, kT: Any,
+                    shift: Any) -> tuple[Any, Any, Any]:
+    """Fibre length, cos(alpha) and fibre velocity (m, 1, m/s) of a compliant musculotendon unit.
+
+    ``fT`` is the normalised tendon force, ``fT_dot`` its time derivative (1/s);
+    constant-thickness pennation (``width = l_opt sin(alpha_opt)``).
+    """
+    ca = _ca()
+    lT = lts * tendon_length(fT, kT, shift)
+    vT = lts * fT_dot / tendon_stiffness_slope(fT, kT, shift)
+    lM_cos = lMT - lT
+    lM = ca.sqrt(lM_cos**2 + width**2)
+    cos_alpha = lM_cos / lM
+    return lM, cos_alpha, cos_alpha * (vMT - vT)
+
+
+def rigid_fibre(lMT: Any, vMT: Any, *, lts: Any, width: Any) -> tuple[Any, Any, Any]:
+    """Fibre length, cos(alpha) and fibre velocity (m, 1, m/s) with a rigid tendon of length ``lts``."""
+    ca = _ca()
+    lM = ca.sqrt((lMT - lts) ** 2 + width**2)
+    cos_alpha = (lMT - lts) / lM
+    return lM, cos_alpha, vMT * cos_alpha
+
+
+def fibre_force(a: Any, fL: Any, fV: Any, fPE: Any, vM: Any, beta: float) -> Any:
+    """Normalised fibre force a f_L f_V + f_PE + beta v~ (along the fibre, in units of F_max)."""
+    return a * fL * fV + fPE + beta * vM
+
+
+def hill_residual(a: Any, fL: Any, fV: Any, fPE: Any, vM: Any, fT: Any, cos_alpha: Any, beta: float) -> Any:
+    """The Hill equilibrium a f_L f_V + f_PE + beta v~ - F~T / cos(alpha) (0 when it holds)."""
+    return fibre_force(a, fL, fV, fPE, vM, beta) - fT / cos_alpha
+
+
+def force_velocity_inverse(fV: Any) -> Any:
+    """v~ with f_V(v~) = ``fV`` (the force-velocity curve is an affine asinh)."""
+    ca = _ca()
+    return (ca.sinh((fV - _D4) / _D1) - _D3) / _D2
+
+
+def solve_fibre_velocity(c: Any, r: Any, beta: float, iterations: int = 4) -> Any:
+    """v~ solving c f_V(v~) + beta v~ = r (c = a f_L >= 0, r = F~T / cos(alpha) - f_PE), explicitly.
+
+    The left side increases strictly with v~ (slope >= beta > 0).  Start: the
+    inverse force-velocity curve of ``r / c`` kept inside the curve's range on
+    v~ in [-1, 1] with a smooth clamp (which also covers c -> 0), then
+    ``iterations`` Newton steps on the full equation, unrolled so that the
+    solve is one CasADi expression (the forward simulation's compiled code).
+    """
+    ca = _ca()
+    lo, hi = force_velocity(-1.0), force_velocity(1.0)
+    target = r / (c + 1e-6)
+    mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo) * 0.999
+    v = force_velocity_inverse(mid + half * ca.tanh((target - mid) / half))
+    for _ in range(iterations):
+        x = _D2 * v + _D3
+        g = c * (_D1 * ca.log(x + ca.sqrt(x * x + 1.0)) + _D4) + beta * v - r
+        dg = c * _D1 * _D2 / ca.sqrt(x * x + 1.0) + beta
+        v = v - g / dg
+    return v
 
 
 def activation_rate(e: Any, a: Any, tau_act: float, tau_deact: float, b: float) -> Any:

@@ -133,6 +133,8 @@ class Muscle:
     #: ``(path index, coordinate, lower, upper)``: a smooth conditional path
     #: point (see the parameter file); ``None`` when the path has none.
     conditional: tuple[int, str, float, float] | None = None
+    #: De Groote 2016 tendon stiffness kT (``[tendons]``; used with compliant tendons)
+    tendon_stiffness: float = 35.0
 
     def path_without_conditional(self) -> tuple[PathPoint, ...]:
         if self.conditional is None:
@@ -172,6 +174,10 @@ class Parameters:
     #: Prefix of every coordinate, body, sphere, muscle and actuator name
     #: (``Gait2D(name_prefix=...)``; "" for the parameter file's names).
     prefix: str = ""
+    #: ``"rigid"`` or ``"compliant"`` (De Groote 2016 tendon force states, ``[tendons]``)
+    tendons: str = "rigid"
+    #: with compliant tendons: ``[tendons]`` bounds and scales of the states and their rates
+    tendon_model: dict[str, Any] = field(default_factory=dict)
 
     # ------------------------------------------------------------ names
     def name(self, canonical: str) -> str:
@@ -277,16 +283,23 @@ def torque_actuator_names_from(raw: dict[str, Any], *, toes: bool = False) -> li
     return names
 
 
+TENDONS = ("rigid", "compliant")
+
+
 def load_parameters(
-    path: str | Path, *, body_mass: float, height: float, prefix: str = "", toes: bool = False
+    path: str | Path, *, body_mass: float, height: float, prefix: str = "", toes: bool = False,
+    tendons: str = "rigid",
 ) -> Parameters:
     """Read the parameter file at ``path`` and scale it to the subject (names with ``prefix``).
 
     ``toes``: the variant with a metatarsophalangeal joint, a toe segment and a
     toe contact sphere per foot (the parameter file's ``[toes]`` table).
+    ``tendons``: ``"rigid"`` or ``"compliant"`` (the ``[tendons]`` table).
     """
     if not isinstance(toes, bool):
         raise InputError(f"The 'toes' parameter of gait2d must be true or false; got {toes!r}")
+    if tendons not in TENDONS:
+        raise InputError(f"The 'tendons' parameter of gait2d must be one of {list(TENDONS)}; got {tendons!r}")
     for what, value in (("body_mass", body_mass), ("height", height)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
             raise InputError(f"The {what!r} parameter of gait2d must be > 0; got {value!r}")
@@ -294,7 +307,10 @@ def load_parameters(
         raise InputError(f"The 'name_prefix' parameter of gait2d must be letters, digits and '_'; got {prefix!r}")
     raw = read_toml(path)
     try:
-        return with_prefix(_build(raw, float(body_mass), float(height), str(path), toes=toes), prefix)
+        P = _build(raw, float(body_mass), float(height), str(path), toes=toes)
+        if tendons == "compliant":
+            P = _compliant_tendons(P, raw["tendons"])
+        return with_prefix(P, prefix)
     except KeyError as exc:
         raise InputError(f"gait2d parameter file {str(path)!r} lacks the entry {exc}") from None
 
@@ -627,6 +643,21 @@ def _add_toes(
         for name, sp in spec["spheres"].items()
     ]
     return out + toes_bodies, spheres + toe_spheres
+
+
+def _compliant_tendons(P: Parameters, spec: dict[str, Any]) -> Parameters:
+    """``P`` with compliant tendons: each muscle's kT from ``[tendons]`` (generic ``stiffness``
+    times the muscle's ``stiffness_factor``, 1 when not listed)."""
+    factors = {str(k): float(v) for k, v in spec.get("stiffness_factor", {}).items()}
+    unknown = sorted(set(factors) - {m.name[:-2] for m in P.muscles})
+    if unknown:
+        raise InputError(f"gait2d [tendons] stiffness_factor names unknown muscles {unknown}")
+    kT = float(spec["stiffness"])
+    model = {k: spec[k] for k in ("force_bounds", "force_scale", "rate_bound", "rate_scale")}
+    if not (kT > 0 and all(f > 0 for f in factors.values())):
+        raise InputError("gait2d [tendons]: stiffness and every stiffness_factor must be > 0")
+    muscles = tuple(replace(m, tendon_stiffness=kT * factors.get(m.name[:-2], 1.0)) for m in P.muscles)
+    return replace(P, muscles=muscles, tendons="compliant", tendon_model=model)
 
 
 def with_prefix(P: Parameters, prefix: str) -> Parameters:

@@ -143,16 +143,17 @@ class Collocation(Solver):
         vl[ity], vu[ity] = -3.0, 3.0
         al, au = np.full(nm, float(self.min_activation)), np.ones(nm)
         tl, tu = -np.ones(na), np.ones(na)
-        xl = np.concatenate([ql, vl, al, tl])
-        xu = np.concatenate([qu, vu, au, tu])
+        sl, su, ss, sdl, sdu, sds = lay.muscle_state_bounds()  # the model's extra muscle states (may be none)
+        xl = np.concatenate([ql, vl, al, tl, sl])
+        xu = np.concatenate([qu, vu, au, tu, su])
         accl, accu = np.full(nq, -500.0), np.full(nq, 500.0)
         for i in (itx, ity):
             accl[i], accu[i] = -100.0, 100.0
-        ul = np.concatenate([accl, al, tl])
-        uu = np.concatenate([accu, au, tu])
-        xs = np.concatenate([lay.scales(), np.full(nq, 5.0), np.ones(nm), np.ones(na)])
+        ul = np.concatenate([accl, al, tl, sdl])
+        uu = np.concatenate([accu, au, tu, sdu])
+        xs = np.concatenate([lay.scales(), np.full(nq, 5.0), np.ones(nm), np.ones(na), ss])
         xs[itx] = max(v * T_max, 0.5)
-        us = np.concatenate([np.full(nq, 50.0), np.ones(nm), np.ones(na)])
+        us = np.concatenate([np.full(nq, 50.0), np.ones(nm), np.ones(na), sds])
         return (xl, xu), (ul, uu), xs, us
 
     def _build(self, problem: Problem) -> dict[str, Any]:

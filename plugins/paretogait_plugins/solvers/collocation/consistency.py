@@ -19,24 +19,26 @@ __all__ = ["forward_dynamics_function", "resimulate"]
 
 
 def forward_dynamics_function(model: Any) -> Any:
-    """``f(x, e, e_torque) -> xdot`` with explicit skeleton dynamics."""
+    """``f(x, e, e_torque) -> xdot`` with explicit skeleton dynamics (and the explicit form of the
+    model's extra muscle states, ``muscle_state_dynamics``)."""
     import casadi as ca
 
     fns = model.casadi_view().functions
     lay = model.layout()
-    nq, nm, na = lay.nq, lay.nm, lay.na
-    x = ca.SX.sym("x", 2 * nq + nm + na)
+    nq, nm, na, ns = lay.nq, lay.nm, lay.na, lay.ns
+    x = ca.SX.sym("x", 2 * nq + nm + na + ns)
     e = ca.SX.sym("e", nm)
     et = ca.SX.sym("e_torque", na)
     q, qdot = x[:nq], x[nq : 2 * nq]
-    a, at = x[2 * nq : 2 * nq + nm], x[2 * nq + nm :]
-    tau = fns["joint_torques"](q=q, qdot=qdot, a=a, a_torque=at)["tau"]
+    a, at, s = x[2 * nq : 2 * nq + nm], x[2 * nq + nm : 2 * nq + nm + na], x[2 * nq + nm + na :]
+    tau = fns["joint_torques"](q=q, qdot=qdot, a=a, a_torque=at, s=s)["tau"]
     tau_contact = fns["contact"](q=q, qdot=qdot)["tau_contact"]
     M = fns["mass_matrix"](q=q)["M"]
     bias = fns["bias_forces"](q=q, qdot=qdot)["bias"]
     qddot = ca.solve(M, tau + tau_contact - bias)
     xdot = ca.vertcat(qdot, qddot, fns["activation_dynamics"](e=e, a=a)["adot"],
-                      fns["torque_activation_dynamics"](e_torque=et, a_torque=at)["a_torque_dot"])
+                      fns["torque_activation_dynamics"](e_torque=et, a_torque=at)["a_torque_dot"],
+                      fns["muscle_state_dynamics"](q=q, qdot=qdot, a=a, s=s)["sdot"])
     return ca.Function("forward", [x, e, et], [xdot], ["x", "e", "e_torque"], ["xdot"])
 
 
@@ -66,7 +68,7 @@ def resimulate(model: Any, X: np.ndarray, U: np.ndarray, T: float, *,
            "ode": ca.vertcat(f(x, u[:nm], u[nm:]), 1.0)}
     integ = ca.integrator("resim", "cvodes", ode, 0.0, h,
                           {"reltol": rtol, "abstol": rtol, "max_num_steps": 100000})
-    exc = U[nq:, :]
+    exc = U[nq : nq + nm + na, :]  # excitations (the muscle-state rates follow from the states)
     out = np.zeros_like(X)
     out[:, 0] = X[:, 0]
     xk = X[:, 0]
@@ -75,7 +77,7 @@ def resimulate(model: Any, X: np.ndarray, U: np.ndarray, T: float, *,
         if Um is None:
             pieces = [(exc[:, k], exc[:, k + 1])]
         else:
-            mid = Um[nq:, k]
+            mid = Um[nq : nq + nm + na, k]
             pieces = [(exc[:, k], mid), (mid, exc[:, k + 1])]
         for a, b in pieces:
             res = integ(x0=np.append(xk, 0.0), p=np.concatenate([a, b]))

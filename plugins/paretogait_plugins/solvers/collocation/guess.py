@@ -97,6 +97,23 @@ def initial_guess(kind: str, model: Any, *, N: int, speed: float, T: float, seed
     qdot[itx] = speed
     qddot = np.gradient(qdot, t, axis=1) if N > 1 else np.zeros_like(q)
     at = np.zeros((na, N + 1))
-    X = np.vstack([q, qdot, a, at])
-    U = np.vstack([qddot, a.copy(), np.zeros((na, N + 1))])
+    s, sdot = muscle_state_guess(model, q, qdot, a, t)
+    X = np.vstack([q, qdot, a, at, s])
+    U = np.vstack([qddot, a.copy(), np.zeros((na, N + 1)), sdot])
     return X, U
+
+
+def muscle_state_guess(model: Any, q: np.ndarray, qdot: np.ndarray, a: np.ndarray,
+                       t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The model's extra muscle states at every node (its ``muscle_state_initial``) and their rates
+    (by differentiation, within the layout's bounds); ``(0, N+1)`` arrays for a model without."""
+    lay = model.layout()
+    n = q.shape[1]
+    if lay.ns == 0:
+        return np.zeros((0, n)), np.zeros((0, n))
+    f = model.casadi_view().functions["muscle_state_initial"].map(n)
+    s = np.asarray(f(q=q, qdot=qdot, a=a)["s"], dtype=float)
+    sl, su, _, dl, du, _ = lay.muscle_state_bounds()
+    s = np.clip(s, sl[:, None], su[:, None])
+    sdot = np.gradient(s, t, axis=1) if n > 2 else np.zeros_like(s)
+    return s, np.clip(sdot, dl[:, None], du[:, None])

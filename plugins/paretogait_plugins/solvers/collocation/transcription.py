@@ -1,20 +1,25 @@
 """Direct transcription of the symmetric half-cycle gait problem into an NLP.
 
-States ``x = (q, qdot, a, a_torque)`` and controls ``u = (qddot, e,
-e_torque)`` live on the mesh nodes ``k = 0..N`` (and, for Hermite-Simpson,
+States ``x = (q, qdot, a, a_torque, s)`` and controls ``u = (qddot, e,
+e_torque, sdot)`` live on the mesh nodes ``k = 0..N`` (and, for Hermite-Simpson,
 on the interval midpoints); the half-cycle duration ``T`` is free.  As in
 Falisse et al. (2019), the skeleton dynamics are implicit: ``qddot`` is a
 control and the model's inverse-dynamics residual is an equality path
 constraint at every collocation point, so that no mass matrix is inverted.
+The model's extra muscle states ``s`` (:attr:`~paretogait.interfaces.Layout.muscle_states`,
+e.g. compliant tendons' normalised forces; none for a rigid-tendon model) are
+implicit in the same way (De Groote et al. 2016): their rates ``sdot`` are
+controls and the model's ``muscle_state_residual`` is a path constraint.
 
 Constraints, in the order they sit in ``g``:
 
 1. collocation defects (trapezoidal, or separated Hermite-Simpson: the
    midpoint interpolation and the Simpson quadrature), scaled by the state
    scales;
-2. path constraints: ``dynamics_residual / body_mass`` at every node (and
-   midpoint);
-3. symmetry: ``x_N = M x_0`` except the forward base coordinate ``x_f``, and ``e_N = M e_0``;
+2. path constraints: ``dynamics_residual / body_mass`` and
+   ``muscle_state_residual`` at every node (and midpoint);
+3. symmetry: ``x_N = M x_0`` except the forward base coordinate ``x_f``, and
+   ``(e, e_torque, sdot)_N = M (e, e_torque, sdot)_0``;
    ``x_f(T) - x_f(0) = v T`` (the prescribed average speed);
 4. the scalarisation's inequality constraints (``w_i * Jn_i - t <= 0`` for
    Chebyshev).
@@ -80,6 +85,8 @@ class Transcription:
     sources: dict[str, str] = field(default_factory=dict)
     #: per compiled block family, its persistent-cache key
     cache_keys: dict[str, str] = field(default_factory=dict)
+    #: extra muscle states (the last ``ns`` rows of X; their rates the last ``ns`` rows of U)
+    ns: int = 0
 
     @property
     def n_mid(self) -> int:
@@ -151,18 +158,13 @@ class Transcription:
 
 
 def _mirror_matrix(model: Any, nq: int, nm: int, na: int) -> tuple[np.ndarray, np.ndarray]:
+    """Signed permutations of ``x = (q, qdot, a, a_torque, s)`` and ``u = (qddot, e, e_torque, sdot)``."""
+    from scipy.linalg import block_diag
+
     mir = model.mirror
     Pq, Pm, Pa = mir.matrix("q"), mir.matrix("a"), mir.matrix("a_torque")
-    Mx = np.zeros((2 * nq + nm + na,) * 2)
-    Mx[:nq, :nq] = Pq
-    Mx[nq : 2 * nq, nq : 2 * nq] = Pq
-    Mx[2 * nq : 2 * nq + nm, 2 * nq : 2 * nq + nm] = Pm
-    Mx[2 * nq + nm :, 2 * nq + nm :] = Pa
-    Mu = np.zeros((nq + nm + na,) * 2)
-    Mu[:nq, :nq] = Pq
-    Mu[nq : nq + nm, nq : nq + nm] = Pm
-    Mu[nq + nm :, nq + nm :] = Pa
-    return Mx, Mu
+    Ps, Psd = mir.matrix("s"), mir.matrix("sdot")
+    return block_diag(Pq, Pq, Pm, Pa, Ps), block_diag(Pq, Pm, Pa, Psd)
 
 
 def grf_excess(model: Any, sig: dict[str, Any], limit: float) -> Any:
@@ -193,18 +195,21 @@ def node_functions(problem: Problem, grf_limit: float | None = None) -> dict[str
     model = problem.model
     fns = model.casadi_view().functions
     lay = model.layout()
-    nq, nm, na = lay.nq, lay.nm, lay.na
-    x = ca.SX.sym("x", 2 * nq + nm + na)
-    u = ca.SX.sym("u", nq + nm + na)
+    nq, nm, na, ns = lay.nq, lay.nm, lay.na, lay.ns
+    x = ca.SX.sym("x", 2 * nq + nm + na + ns)
+    u = ca.SX.sym("u", nq + nm + na + ns)
     q, qdot = x[:nq], x[nq : 2 * nq]
-    a, at = x[2 * nq : 2 * nq + nm], x[2 * nq + nm :]
-    qddot, e, et = u[:nq], u[nq : nq + nm], u[nq + nm :]
+    a, at, s = x[2 * nq : 2 * nq + nm], x[2 * nq + nm : 2 * nq + nm + na], x[2 * nq + nm + na :]
+    qddot, e, et, sdot = u[:nq], u[nq : nq + nm], u[nq + nm : nq + nm + na], u[nq + nm + na :]
     adot = fns["activation_dynamics"](e=e, a=a)["adot"]
     atdot = fns["torque_activation_dynamics"](e_torque=et, a_torque=at)["a_torque_dot"]
-    xdot = ca.vertcat(qdot, qddot, adot, atdot)
-    residual = fns["dynamics_residual"](q=q, qdot=qdot, qddot=qddot, a=a, a_torque=at)["residual"]
+    xdot = ca.vertcat(qdot, qddot, adot, atdot, sdot)
+    residual = fns["dynamics_residual"](q=q, qdot=qdot, qddot=qddot, a=a, a_torque=at, s=s)["residual"]
     residual = residual / float(lay.body_mass)
-    sig = fns["signals"](q=q, qdot=qdot, qddot=qddot, a=a, e=e, a_torque=at, e_torque=et)
+    if lay.nr:  # the model's implicit muscle-state equations (dimensionless, O(1))
+        hill = fns["muscle_state_residual"](q=q, qdot=qdot, a=a, s=s, sdot=sdot)["residual"]
+        residual = ca.vertcat(residual, hill)
+    sig = fns["signals"](q=q, qdot=qdot, qddot=qddot, a=a, e=e, a_torque=at, e_torque=et, s=s, sdot=sdot)
     names = list(model.casadi_view().signal_names)
     outs = [sig[n] for n in names]
     L = ca.vertcat(*[obj.integrand(sig) for obj in problem.objectives])
@@ -224,7 +229,7 @@ def node_functions(problem: Problem, grf_limit: float | None = None) -> dict[str
 
 
 def _collocation_blocks(blocks: BlockNLP, fn: dict[str, Any], index: dict[str, slice], *, N: int,
-                        nx: int, nu: int, nq: int, nQ: int, hs: bool, integral: list[int],
+                        nx: int, nu: int, n_path: int, nQ: int, hs: bool, integral: list[int],
                         x_scale: np.ndarray, u_scale: np.ndarray, n_obj: int) -> None:
     """The defects and path constraints as node (and midpoint) blocks of ``blocks``.
 
@@ -252,8 +257,8 @@ def _collocation_blocks(blocks: BlockNLP, fn: dict[str, Any], index: dict[str, s
         rmq, rsq = rows(nQ, N), rows(nQ, N)
     else:
         rdx, rdq = rows(nx, N), rows(nQ, N)
-    rp = rows(nq, N + 1)
-    rpm = rows(nq, N) if hs else None
+    rp = rows(n_path, N + 1)
+    rpm = rows(n_path, N) if hs else None
 
     xz = ca.SX.sym("xz", nx)
     uz = ca.SX.sym("uz", nu)
@@ -328,8 +333,8 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
         raise ValueError(f"unknown collocation scheme {scheme!r}; use one of {SCHEMES}")
     model = problem.model
     lay = model.layout()
-    nq, nm, na = lay.nq, lay.nm, lay.na
-    nx, nu = 2 * nq + nm + na, nq + nm + na
+    nq, nm, na, ns = lay.nq, lay.nm, lay.na, lay.ns
+    nx, nu = 2 * nq + nm + na + ns, nq + nm + na + ns
     N = int(mesh_intervals)
     n_obj = problem.n_obj
     scal = problem.scalarization
@@ -373,7 +378,7 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
     # per node (and midpoint) blocks of the defects and path constraints: see
     # nlp.py and _collocation_blocks; their rows come first in g
     blocks = BlockNLP(n_var=n_var, n_p=3 * n_obj)
-    _collocation_blocks(blocks, fn, index, N=N, nx=nx, nu=nu, nq=nq, nQ=nQ, hs=hs,
+    _collocation_blocks(blocks, fn, index, N=N, nx=nx, nu=nu, n_path=nq + lay.nr, nQ=nQ, hs=hs,
                         integral=integral, x_scale=np.asarray(x_scale, float),
                         u_scale=np.asarray(u_scale, float), n_obj=n_obj)
     n_local = blocks.n_g
@@ -397,7 +402,7 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
     keep[itx] = False
     sym_x = ca.mtimes(ca.DM(Mx), X[:, 0]) - X[:, N]
     eq(sym_x[np.flatnonzero(keep).tolist()] * ca.DM(1.0 / x_scale[keep]))
-    ie = slice(nq, nu)  # excitations (muscle and torque), not qddot
+    ie = slice(nq, nu)  # excitations (muscle and torque) and muscle-state rates, not qddot
     sym_u = ca.mtimes(ca.DM(Mu), U[:, 0]) - U[:, N]
     eq(sym_u[ie])
     distance = speed * T
@@ -428,7 +433,7 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
         # torque excitations, so that objectives that ignore them stay well posed
         Uz = ca.reshape(V[index["U"]], nu, N + 1)
         f = f + (regularization * ca.sumsqr(Uz[:nq, :]) / (nq * (N + 1))
-                 + w_torque * ca.sumsqr(Uz[nq + nm :, :]) / (max(na, 1) * (N + 1)))
+                 + w_torque * ca.sumsqr(Uz[nq + nm : nq + nm + na, :]) / (max(na, 1) * (N + 1)))
     if grf_penalty > 0:
         # SCONE's penalty on vertical GRF above a limit (MeasureGait10Grf.scone:
         # 1.4 BW, weight 10), here squared and averaged over the half cycle
@@ -465,5 +470,5 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
         lbx=lbx, ubx=ubx, lbg=np.concatenate(lbg), ubg=np.concatenate(ubg), n_var=n_var,
         index=index, J_function=J_function, speed=speed, integral=integral, fn=fn,
         derivatives=derivatives, sources=dict(blocks.sources),
-        cache_keys=dict(blocks.keys),
+        cache_keys=dict(blocks.keys), ns=ns,
     )

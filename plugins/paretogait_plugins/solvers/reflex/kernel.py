@@ -9,7 +9,10 @@ controller (:func:`controller_step`, the only implementation of the control
 law), writes ``qfrc_applied`` and the torque-actuator controls, calls
 ``mj_step2`` (actuation, constraint solve, integration), advances the muscle
 activations with the model's compiled ``activation(e, a) -> adot`` (explicit
-Euler) and checks for a fall or a non-finite state.
+Euler) and the model's extra muscle states with its compiled
+``muscle_state(q, qdot, a, s, dt) -> sdot`` (``s += dt sdot``, both at the
+state of ``t_k``; a model without such states has ``s`` of size 0 and the
+call is skipped) and checks for a fall or a non-finite state.
 
 MuJoCo is called through its C API (``libmujoco`` shipped in the ``mujoco``
 wheel, the library the Python bindings themselves load) with the addresses of
@@ -190,6 +193,7 @@ def run_kernel(
     subtree_com: np.ndarray,
     idx: np.ndarray,
     a: np.ndarray,
+    s: np.ndarray,
     fns: np.ndarray,
     lay: np.ndarray,
     C: tuple,
@@ -203,6 +207,8 @@ def run_kernel(
     ET: np.ndarray,
     GRF: np.ndarray,
     ST: np.ndarray,
+    S: np.ndarray,
+    SD: np.ndarray,
 ) -> tuple[int, int]:
     """Simulate ``n`` steps; returns ``(status code, steps completed)`` (see :data:`STATUS_CODES`).
 
@@ -211,22 +217,29 @@ def run_kernel(
     coordinates, then [forward translation, vertical translation,
     orientation, trunk joint] indices in the model's order (4), foot body ids
     (2), root body id, sensor address of the right foot's contact force (the
-    left follows it by 3).  ``fns`` (int64): addresses of ``mj_step1``,
-    ``mj_step2``, the model's compiled ``forces`` and ``activation``
-    functions (flat convention, :mod:`paretogait.codegen`); ``lay`` (int64):
+    left follows it by 3).  ``a``, ``s``: the muscle activations and extra
+    muscle states (updated in place).  ``fns`` (int64): addresses of ``mj_step1``,
+    ``mj_step2``, the model's compiled ``forces``, ``activation`` and
+    ``muscle_state`` functions (flat convention, :mod:`paretogait.codegen`); ``lay`` (int64):
     sizes and offsets of their flat arrays: forces [n_in, n_out, q, qdot, a,
-    tau_applied, F, lMtilde], activation [n_in, n_out, e, a, adot].
+    tau_applied, F, lMtilde, s], activation [n_in, n_out, e, a, adot],
+    muscle_state [n_in, n_out, q, qdot, a, s, dt, sdot].
     ``limits``: [min pelvis height, max |trunk angle|].  Output rows hold
-    the state at ``t_k`` and the excitations applied over ``[t_k, t_k+1)``.
+    the state at ``t_k`` (``S``: the muscle states, ``SD`` the rate of their
+    step) and the excitations applied over ``[t_k, t_k+1)``.
     """
     nq = Q.shape[1]
     nm = a.shape[0]
+    ns = s.shape[0]
     na = ET.shape[1]
-    f_step1, f_step2, f_forces, f_act = fns[0], fns[1], fns[2], fns[3]
+    f_step1, f_step2, f_forces, f_act, f_state = fns[0], fns[1], fns[2], fns[3], fns[4]
     xf, yf = np.zeros(lay[0]), np.zeros(lay[1])
-    o_q, o_qd, o_a, o_tau, o_F, o_l = lay[2], lay[3], lay[4], lay[5], lay[6], lay[7]
-    xa, ya = np.zeros(lay[8]), np.zeros(lay[9])
-    o_ae, o_aa, o_adot = lay[10], lay[11], lay[12]
+    o_q, o_qd, o_a, o_tau, o_F, o_l, o_s = lay[2], lay[3], lay[4], lay[5], lay[6], lay[7], lay[8]
+    xa, ya = np.zeros(lay[9]), np.zeros(lay[10])
+    o_ae, o_aa, o_adot = lay[11], lay[12], lay[13]
+    xs, ys = np.zeros(lay[14]), np.zeros(lay[15])
+    os_q, os_qd, os_a, os_s, os_dt, os_sdot = lay[16], lay[17], lay[18], lay[19], lay[20], lay[21]
+    xs[os_dt] = dt
     q = xf[o_q : o_q + nq]  # views: the force step reads q, qdot, a where the controller reads q, qdot
     qd = xf[o_qd : o_qd + nq]
     F = yf[o_F : o_F + nm]
@@ -245,7 +258,18 @@ def run_kernel(
             qd[j] = qvel[idx[nq + j]]
         for i in range(nm):
             xf[o_a + i] = a[i]
+        for i in range(ns):
+            xf[o_s + i] = s[i]
         call_flat(f_forces, xf, yf)
+        if ns > 0:  # the muscle states' step, at the state of t_k
+            for j in range(nq):
+                xs[os_q + j] = q[j]
+                xs[os_qd + j] = qd[j]
+            for i in range(nm):
+                xs[os_a + i] = a[i]
+            for i in range(ns):
+                xs[os_s + i] = s[i]
+            call_flat(f_state, xs, ys)
         # sensor: -(net force on the foot), world frame (x, y, z); our y is MuJoCo's z
         GRF[k, 0, 0] = -sensordata[s_adr]
         GRF[k, 0, 1] = -sensordata[s_adr + 2]
@@ -264,6 +288,9 @@ def run_kernel(
             A[k, i] = a[i]
             E[k, i] = e[i]
             FF[k, i] = F[i]
+        for i in range(ns):
+            S[k, i] = s[i]
+            SD[k, i] = ys[os_sdot + i]
         for t in range(na):
             AT[k, t] = act[t]
             ET[k, t] = et[t]
@@ -276,6 +303,8 @@ def run_kernel(
         call_flat(f_act, xa, ya)
         for i in range(nm):
             a[i] += dt * ya[o_adot + i]
+        for i in range(ns):
+            s[i] += dt * ys[os_sdot + i]
         total = 0.0
         for j in range(qpos.shape[0]):
             total += qpos[j]
@@ -283,6 +312,8 @@ def run_kernel(
             total += qvel[j]
         for i in range(nm):
             total += a[i]
+        for i in range(ns):
+            total += s[i]
         if not math.isfinite(total):
             return 3, k + 1
         if qpos[idx[i_ty]] < h_min:

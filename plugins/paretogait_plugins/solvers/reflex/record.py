@@ -94,8 +94,8 @@ class FastSignals:
     """Signals ``names`` of a simulation through the model's ``signals`` function compiled to C (the CMA-ES loop's path).
 
     What the simulation records itself (``q``, ``qdot``, ``a``, ``e``,
-    ``a_torque``, ``e_torque``, the applied muscle forces ``F_muscle`` and
-    MuJoCo's ``grf_r``/``grf_l``) is copied; every other signal comes from the
+    ``a_torque``, ``e_torque``, the applied muscle forces ``F_muscle``, the
+    extra muscle states ``s``/``sdot`` and MuJoCo's ``grf_r``/``grf_l``) is copied; every other signal comes from the
     CasADi view's ``signals`` function restricted to those names
     (:func:`signals_function`), generated as C and compiled once
     (:func:`paretogait.codegen.compile_function`, cached on disk), evaluated
@@ -135,15 +135,23 @@ class FastSignals:
 
 #: Signal name -> the SimulationResult field the simulation records it in.
 _RECORDED = {"q": "q", "qdot": "qdot", "a": "a", "e": "e", "a_torque": "a_torque", "e_torque": "e_torque",
-             "F_muscle": "F", "grf_r": "grf_r", "grf_l": "grf_l"}
+             "F_muscle": "F", "grf_r": "grf_r", "grf_l": "grf_l", "s": "s", "sdot": "sdot"}
 
 
 def _signal_inputs(res: SimulationResult, keep: np.ndarray) -> dict[str, np.ndarray]:
-    """Inputs of the ``signals`` function at the kept rows (n x size each); ``qddot`` by central differences."""
+    """Inputs of the ``signals`` function at the kept rows (n x size each); ``qddot`` by central differences,
+    ``s``/``sdot`` the extra muscle states and the rate of their step (n x 0 for a model without)."""
     dt = res.time[1] - res.time[0] if len(res.time) > 1 else 1.0
     qddot = np.gradient(res.qdot, dt, axis=0) if len(res.time) > 1 else np.zeros_like(res.qdot)
     return {"q": res.q[keep], "qdot": res.qdot[keep], "qddot": qddot[keep], "a": res.a[keep], "e": res.e[keep],
-            "a_torque": res.a_torque[keep], "e_torque": res.e_torque[keep]}
+            "a_torque": res.a_torque[keep], "e_torque": res.e_torque[keep],
+            "s": _rows(res.s, len(res.time))[keep], "sdot": _rows(res.sdot, len(res.time))[keep]}
+
+
+def _rows(x: np.ndarray, n: int) -> np.ndarray:
+    """``x`` as an ``(n, k)`` array (a result without muscle states holds ``(0, 0)``)."""
+    x = np.asarray(x, dtype=float)
+    return x if x.shape[0] == n else np.zeros((n, 0))
 
 
 def _signals(model: Any, res: SimulationResult, keep: np.ndarray, fn: Any = None) -> dict[str, np.ndarray]:

@@ -78,6 +78,9 @@ class SimulationResult:
     coordinate_names: list[str] = field(default_factory=list)
     muscle_names: list[str] = field(default_factory=list)
     torque_actuator_names: list[str] = field(default_factory=list)
+    #: the model's extra muscle states (compliant tendons: F~T) and the rate of their step, one row per step
+    s: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    sdot: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
 
     @property
     def completed(self) -> bool:
@@ -91,15 +94,26 @@ class SimulationResult:
 def default_initial_state(model: Any, *, speed: float = 1.3) -> dict[str, np.ndarray]:
     """The model's ``mid_stride`` posture with the lowest contact point 2 mm above the ground.
 
-    Returns ``{"q", "qdot", "a", "a_torque"}`` in the layout's coordinate / muscle order;
-    the floating base moves forward at ``speed`` (m/s).
+    Returns ``{"q", "qdot", "a", "a_torque", "s"}`` in the layout's coordinate / muscle order;
+    the floating base moves forward at ``speed`` (m/s); ``s``, the extra muscle states, from
+    the model's ``muscle_state_initial``.
     """
     lay = model.layout()
     q = lay.posture("mid_stride")
     place_on_ground(model, q)
     qdot = np.zeros(lay.nq)
     qdot[lay.index(lay.base.forward)] = speed
-    return {"q": q, "qdot": qdot, "a": np.full(lay.nm, 0.05), "a_torque": np.zeros(lay.na)}
+    a = np.full(lay.nm, 0.05)
+    return {"q": q, "qdot": qdot, "a": a, "a_torque": np.zeros(lay.na),
+            "s": initial_muscle_state(model, q, qdot, a)}
+
+
+def initial_muscle_state(model: Any, q: np.ndarray, qdot: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """The model's extra muscle states consistent with ``(q, qdot, a)`` (``muscle_state_initial``; size 0 without)."""
+    if model.layout().ns == 0:
+        return np.zeros(0)
+    f = model.casadi_view().functions["muscle_state_initial"]
+    return np.asarray(f(q=q, qdot=qdot, a=a)["s"], dtype=float).ravel()
 
 
 def place_on_ground(model: Any, q: np.ndarray, clearance: float = 0.002) -> np.ndarray:
@@ -112,21 +126,31 @@ def place_on_ground(model: Any, q: np.ndarray, clearance: float = 0.002) -> np.n
     return q
 
 
-def _initial(state: Mapping[str, Any], nq: int) -> tuple[np.ndarray, np.ndarray, Any, Any]:
+def _initial(state: Mapping[str, Any], model: Any) -> tuple[np.ndarray, np.ndarray, Any, Any, np.ndarray]:
+    """``(q, qdot, a, a_torque, s)`` of an initial state; ``s`` (extra muscle states) from the
+    model's ``muscle_state_initial`` when the state has none."""
+    lay = model.layout()
+    nq = lay.nq
     q0 = np.asarray(state["q"], dtype=float)
     qd0 = np.asarray(state.get("qdot", np.zeros(nq)), dtype=float)
     if q0.shape != (nq,) or qd0.shape != (nq,):
         raise ValueError(f"initial q and qdot must have {nq} entries; got {q0.shape} and {qd0.shape}")
     if not (np.all(np.isfinite(q0)) and np.all(np.isfinite(qd0))):
         raise FloatingPointError("non-finite initial state")
-    return q0, qd0, state.get("a"), state.get("a_torque")
+    a0 = state.get("a")
+    s0 = state.get("s")
+    if s0 is None or np.asarray(s0).size != lay.ns:
+        a_eff = np.full(lay.nm, 0.01) if a0 is None else np.asarray(a0, dtype=float)
+        s0 = initial_muscle_state(model, q0, qd0, a_eff)
+    return q0, qd0, a0, state.get("a_torque"), np.asarray(s0, dtype=float)
 
 
 class _Buffers:
     """Preallocated per-step output arrays (one row per step)."""
 
-    def __init__(self, n: int, nq: int, nm: int, na: int) -> None:
+    def __init__(self, n: int, nq: int, nm: int, na: int, ns: int = 0) -> None:
         self.steps = 0  # rows filled
+        self.S, self.SD = np.zeros((n, ns)), np.zeros((n, ns))
         self.Q, self.QD = np.zeros((n, nq)), np.zeros((n, nq))
         self.A, self.E, self.F = np.zeros((n, nm)), np.zeros((n, nm)), np.zeros((n, nm))
         self.AT, self.ET = np.zeros((n, na)), np.zeros((n, na))
@@ -156,21 +180,26 @@ class _Buffers:
             coordinate_names=list(rs.coordinate_names),
             muscle_names=list(rs.muscle_names),
             torque_actuator_names=list(rs.torque_names),
+            s=self.S[:steps],
+            sdot=self.SD[:steps],
         )
 
 
 def _step_layout(step: Any) -> tuple[np.ndarray, np.ndarray]:
-    """Addresses (``mj_step1``, ``mj_step2``, forces, activation) and flat layout of the model's force step."""
+    """Addresses (``mj_step1``, ``mj_step2``, forces, activation, muscle state) and flat layout of the
+    model's force step (see :func:`.kernel.run_kernel`)."""
     from .kernel import MJ_STEP
 
-    f, g = step.forces, step.activation
+    f, g, h = step.forces, step.activation, step.muscle_state
     try:
         lay = [f.n_in, f.n_out, f.inputs["q"][0], f.inputs["qdot"][0], f.inputs["a"][0],
-               f.outputs["tau_applied"][0], f.outputs["F"][0], f.outputs["lMtilde"][0],
-               g.n_in, g.n_out, g.inputs["e"][0], g.inputs["a"][0], g.outputs["adot"][0]]
+               f.outputs["tau_applied"][0], f.outputs["F"][0], f.outputs["lMtilde"][0], f.inputs["s"][0],
+               g.n_in, g.n_out, g.inputs["e"][0], g.inputs["a"][0], g.outputs["adot"][0],
+               h.n_in, h.n_out, h.inputs["q"][0], h.inputs["qdot"][0], h.inputs["a"][0], h.inputs["s"][0],
+               h.inputs["dt"][0], h.outputs["sdot"][0]]
     except KeyError as exc:
         raise ValueError(f"the model's forward step lacks the input or output {exc}") from None
-    fns = np.array([MJ_STEP[0], MJ_STEP[1], f.address, g.address], dtype=np.int64)
+    fns = np.array([MJ_STEP[0], MJ_STEP[1], f.address, g.address, h.address], dtype=np.int64)
     return fns, np.array(lay, dtype=np.int64)
 
 
@@ -193,7 +222,7 @@ class ReflexSimulation:
         self.muscle_names = list(lay.muscles)
         self.torque_names = list(lay.torque_actuators)
         nq, nm = lay.nq, lay.nm
-        self.nq, self.nm = nq, nm
+        self.nq, self.nm, self.ns = nq, nm, lay.ns
         base = lay.base
         self.i_forward, self.i_vertical = lay.index(base.forward), lay.index(base.vertical)
         # the trunk angle the fall check reads: base orientation + lumbar extension
@@ -278,13 +307,13 @@ class ReflexSimulation:
         """Run ``controller`` from ``initial_state`` for ``duration`` s; never raises (see the module doc)."""
         dt = self.timestep
         n = round(duration / dt)
-        out = _Buffers(n, self.nq, self.nm, len(self.torque_names))
+        out = _Buffers(n, self.nq, self.nm, len(self.torque_names), self.ns)
         loop = self._loop_compiled
         status, message = "completed", ""
         with np.errstate(all="ignore"):  # divergence is reported as a status, not as NumPy warnings
             try:
-                q0, qd0, a0, at0 = _initial(initial_state, self.nq)
-                self.sim.reset(q0, qd0, a0, at0)
+                q0, qd0, a0, at0, s0 = _initial(initial_state, self.model)
+                self.sim.reset(q0, qd0, a0, at0, s0)
                 status, message = loop(controller, n, out, min_pelvis_height, max_trunk_angle,
                                        self.warning_counts().copy())
             except FloatingPointError as exc:
@@ -302,13 +331,15 @@ class ReflexSimulation:
 
         sim, d, m = self.sim, self.sim.data, self.view.model
         a = np.array(sim.a, dtype=float)
+        s = np.array(sim.s, dtype=float).reshape(self.ns)
         code, steps = run_kernel(
             m._address, d._address, n, self.timestep, d.qpos, d.qvel, d.qfrc_applied, d.ctrl, d.act, d.sensordata,
-            d.xpos, d.subtree_com, self._idx, a, self._fns, self._lay, controller.kernel_arrays(),
+            d.xpos, d.subtree_com, self._idx, a, s, self._fns, self._lay, controller.kernel_arrays(),
             np.array([min_pelvis_height, max_trunk_angle], dtype=float),
-            out.Q, out.QD, out.A, out.E, out.F, out.AT, out.ET, out.GRF, out.ST,
+            out.Q, out.QD, out.A, out.E, out.F, out.AT, out.ET, out.GRF, out.ST, out.S, out.SD,
         )
         sim.a = a
+        sim.s = s
         out.steps = steps
         status, message = STATUS_CODES[code], ""
         w = self.warning_counts()
