@@ -19,7 +19,7 @@ Constraints, in the order they sit in ``g``:
 2. path constraints: ``dynamics_residual / body_mass`` and
    ``muscle_state_residual`` at every node (and midpoint);
 3. symmetry: ``x_N = M x_0`` except the forward base coordinate ``x_f``, and
-   ``(e, e_torque, sdot)_N = M (e, e_torque, sdot)_0``;
+   ``(e, e_torque)_N = M (e, e_torque)_0``;
    ``x_f(T) - x_f(0) = v T`` (the prescribed average speed);
 4. the scalarisation's inequality constraints (``w_i * Jn_i - t <= 0`` for
    Chebyshev).
@@ -402,7 +402,10 @@ def build_transcription(problem: Problem, *, speed: float, mesh_intervals: int, 
     keep[itx] = False
     sym_x = ca.mtimes(ca.DM(Mx), X[:, 0]) - X[:, N]
     eq(sym_x[np.flatnonzero(keep).tolist()] * ca.DM(1.0 / x_scale[keep]))
-    ie = slice(nq, nu)  # excitations (muscle and torque) and muscle-state rates, not qddot
+    # excitations (muscle and torque); not qddot, nor the muscle-state rates: like qddot, they are
+    # fixed by the path constraints at node N given the mirrored states (a second equation would
+    # be linearly dependent: IPOPT stalled with multipliers of 1e8 when it was imposed)
+    ie = slice(nq, nq + nm + na)
     sym_u = ca.mtimes(ca.DM(Mu), U[:, 0]) - U[:, N]
     eq(sym_u[ie])
     distance = speed * T
