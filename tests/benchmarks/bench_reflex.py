@@ -19,6 +19,11 @@ the model's force step excluded; both are cached on disk).  ``--profile``
 adds the cost per call of the parts of a step, each timed in a compiled
 loop over the recorded walking states.
 
+``rtf`` also prints the figure with compliant tendons (``tendons = "compliant"``,
+the same design and posture, at 2 ms: the model's linearly implicit tendon-force
+step is stable there; over the first second, as the rigid-tendon design falls
+after about 1 s with compliant tendons).
+
 ``walk`` runs CMA-ES (``studies/walking_reflex.toml``'s fitness, population
 on ``--workers`` processes) from the controller's default parameters until
 the best design walks the 10 s without falling with both half-run speeds
@@ -130,8 +135,37 @@ def rtf(args: argparse.Namespace) -> None:
                   f"each run against the bare runs just before and after it: median {np.median(pairs):.3f} "
                   f"(min {min(pairs):.3f}, max {max(pairs):.3f})")
     print("targets: real-time factor >= 150 at 2 ms on one core, controller included; ratio >= 0.8")
+    compliant_rtf(model, design, x, state, args.repeat)
     if args.profile:
         profile(model, res2, design.controller_params(x))
+
+
+def compliant_rtf(model, design, x, state, repeat: int) -> None:
+    """The same design and initial posture with compliant tendons (``tendons = "compliant"``), at 2 ms.
+
+    The design was optimised for rigid tendons: with compliant ones it falls after about
+    1 s, so the figure is over the first ``1.0`` s (simulated time per wall second).
+    """
+    from paretogait_plugins.solvers.reflex.controller import ReflexController
+    from paretogait_plugins.solvers.reflex.simulate import ReflexSimulation
+
+    if "tendons" not in model.param_names():
+        return
+    comp = type(model)(**{**model.get_params(), "tendons": "compliant"})
+    init = {k: v for k, v in state.items() if k != "s"}  # the tendon forces from the model's equilibrium
+    sim = ReflexSimulation(comp, timestep=0.002)
+    ctrl = ReflexController.for_model(comp, timestep=0.002, params=design.controller_params(x))
+    sim.run(ctrl, duration=0.05, initial_state=init)  # warm-up
+    times, res = [], None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        res = sim.run(ctrl, duration=1.0, initial_state=init)
+        times.append(time.perf_counter() - t)
+    steps = len(res.time)
+    best, med = min(times), float(np.median(times))
+    print(f"compliant tendons dt=2 ms (linearly implicit tendon-force step): {res.status}, "
+          f"{res.time_reached:.2f} s simulated; real-time factor best {res.time_reached / best:6.1f} "
+          f"({best / steps * 1e6:.2f} us/step), median {res.time_reached / med:6.1f} of {len(times)} runs")
 
 
 def profile(model, res, params) -> None:
@@ -163,7 +197,7 @@ def profile(model, res, params) -> None:
     n = len(res.time)
     f, g = step.forces, step.activation
     Xf = np.zeros((n, f.n_in))
-    for name, arr in (("q", res.q), ("qdot", res.qdot), ("a", res.a)):
+    for name, arr in (("q", res.q), ("qdot", res.qdot), ("a", res.a), ("s", res.s)):
         Xf[:, f.inputs[name][0]:f.inputs[name][0] + arr.shape[1]] = arr
     Xg = np.zeros((n, g.n_in))
     for name, arr in (("e", res.e), ("a", res.a)):

@@ -33,7 +33,7 @@ def run():
 
 
 def test_stored_walking_design_runs_with_compliant_tendons_without_nan(run) -> None:
-    model, res = run
+    _model, res = run
     assert res.status not in ("numerical_nan", "numerical_warning", "error"), (res.status, res.message)
     assert res.time_reached >= 0.9, (res.status, res.message, res.time_reached)
     assert res.s.shape == (len(res.time), 18)

@@ -149,10 +149,15 @@ def _muscle_state_functions(F: dict[str, Any], P: Parameters, q: Any, qdot: Any,
         lMt = lM / lopt
         c = a * _muscles.active_force_length(lMt)
         r = s / cos_alpha - _muscles.passive_force_length(lMt)
-        v_tilde = _muscles.solve_fibre_velocity(c, r, beta, int(mm.get("fiber_velocity_newton_steps", 6)))
-        vT = vMT - v_tilde * vmax * lopt / cos_alpha
-        f = vT * _muscles.tendon_stiffness_slope(s, kT, shift) / lts
-        J = ca.diag(ca.jacobian(f, s))
+        v_tilde = _muscles.solve_fibre_velocity(c, r, beta)
+        # f(s, v~) with v~ a free symbol, then v~ = the solution: df/ds by the implicit function
+        # theorem on g(s, v~) = c f_V(v~) + beta v~ - r = 0 (not by differentiating the Newton steps)
+        v = ca.SX.sym("v", n_s)
+        f_sv = (vMT - v * vmax * lopt / cos_alpha) * _muscles.tendon_stiffness_slope(s, kT, shift) / lts
+        g_sv = c * _muscles.force_velocity(v) + beta * v - r
+        J_sv = ca.diag(ca.jacobian(f_sv, s)) - ca.diag(ca.jacobian(f_sv, v)) * ca.diag(ca.jacobian(g_sv, s)) / ca.diag(
+            ca.jacobian(g_sv, v))
+        f, J = ca.substitute([f_sv, J_sv], [v], [v_tilde])
         s_next = ca.fmax(s + dt * f / (1.0 - dt * ca.fmin(J, 0.0)), 0.0)
         step = (s_next - s) / dt
         # the rigid tendon's normalised force as the start of the equilibrium solve
@@ -164,7 +169,7 @@ def _muscle_state_functions(F: dict[str, Any], P: Parameters, q: Any, qdot: Any,
         dR = ca.diag(ca.jacobian(R_static, s))
         newton = ca.Function("newton", [q, qdot, a, s], [ca.fmax(s - R_static / dR, 0.0)])
         s_init = s0
-        for _ in range(int(mm.get("tendon_equilibrium_newton_steps", 6))):
+        for _ in range(6):
             s_init = newton(q, qdot, a, s_init)
     else:
         f = step = s_init = ca.SX(0, 1)

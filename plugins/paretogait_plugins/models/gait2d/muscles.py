@@ -173,14 +173,17 @@ def force_velocity_inverse(fV: Any) -> Any:
     return (ca.sinh((fV - _D4) / _D1) - _D3) / _D2
 
 
-def solve_fibre_velocity(c: Any, r: Any, beta: float, iterations: int = 4) -> Any:
+def solve_fibre_velocity(c: Any, r: Any, beta: float, iterations: int = 6) -> Any:
     """v~ solving c f_V(v~) + beta v~ = r (c = a f_L >= 0, r = F~T / cos(alpha) - f_PE), explicitly.
 
     The left side increases strictly with v~ (slope >= beta > 0).  Start: the
     inverse force-velocity curve of ``r / c`` kept inside the curve's range on
-    v~ in [-1, 1] with a smooth clamp (which also covers c -> 0), then
+    v~ in [-1, 1] with a smooth clamp (which also covers c -> 0); then
     ``iterations`` Newton steps on the full equation, unrolled so that the
     solve is one CasADi expression (the forward simulation's compiled code).
+    Five steps leave |v~ error| < 1e-13 over v~ in [-1.5, 1.5], a in [0, 1.5];
+    the sixth covers states far outside it (tested: residual < 1e-9).  Halley
+    steps (3 for the same accuracy in that range) failed on such states.
     """
     ca = _ca()
     lo, hi = force_velocity(-1.0), force_velocity(1.0)
@@ -189,8 +192,9 @@ def solve_fibre_velocity(c: Any, r: Any, beta: float, iterations: int = 4) -> An
     v = force_velocity_inverse(mid + half * ca.tanh((target - mid) / half))
     for _ in range(iterations):
         x = _D2 * v + _D3
-        g = c * (_D1 * ca.log(x + ca.sqrt(x * x + 1.0)) + _D4) + beta * v - r
-        dg = c * _D1 * _D2 / ca.sqrt(x * x + 1.0) + beta
+        root = ca.sqrt(x * x + 1.0)
+        g = c * (_D1 * ca.log(x + root) + _D4) + beta * v - r
+        dg = c * _D1 * _D2 / root + beta
         v = v - g / dg
     return v
 
