@@ -147,14 +147,13 @@ def _muscle_state_functions(F: dict[str, Any], P: Parameters, q: Any, qdot: Any,
         lM, cos_alpha, _ = _muscles.compliant_fibre(lMT, vMT, s, ca.SX.zeros(n_s), lts=lts, width=width,
                                                     kT=kT, shift=shift)
         lMt = lM / lopt
-        c = a * _muscles.active_force_length(lMt)
-        r = s / cos_alpha - _muscles.passive_force_length(lMt)
-        v_tilde = _muscles.solve_fibre_velocity(c, r, beta)
+        fL, fPE = _muscles.active_force_length(lMt), _muscles.passive_force_length(lMt)
+        v_tilde = _muscles.solve_fibre_velocity(a * fL, s / cos_alpha - fPE, beta)
         # f(s, v~) with v~ a free symbol, then v~ = the solution: df/ds by the implicit function
-        # theorem on g(s, v~) = c f_V(v~) + beta v~ - r = 0 (not by differentiating the Newton steps)
+        # theorem on the Hill residual g(s, v~) = 0 (not by differentiating the Newton steps)
         v = ca.SX.sym("v", n_s)
         f_sv = (vMT - v * vmax * lopt / cos_alpha) * _muscles.tendon_stiffness_slope(s, kT, shift) / lts
-        g_sv = c * _muscles.force_velocity(v) + beta * v - r
+        g_sv = _muscles.hill_residual(a, fL, _muscles.force_velocity(v), fPE, v, s, cos_alpha, beta)
         J_sv = ca.diag(ca.jacobian(f_sv, s)) - ca.diag(ca.jacobian(f_sv, v)) * ca.diag(ca.jacobian(g_sv, s)) / ca.diag(
             ca.jacobian(g_sv, v))
         f, J = ca.substitute([f_sv, J_sv], [v], [v_tilde])

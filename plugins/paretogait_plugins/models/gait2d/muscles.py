@@ -50,6 +50,7 @@ __all__ = [
     "fibre_force",
     "force_velocity",
     "force_velocity_inverse",
+    "force_velocity_slope",
     "hill_residual",
     "passive_force_length",
     "rigid_fibre",
@@ -97,6 +98,13 @@ def force_velocity(vM: Any) -> Any:
     ca = _ca()
     x = _D2 * vM + _D3
     return _D1 * ca.log(x + ca.sqrt(x * x + 1.0)) + _D4
+
+
+def force_velocity_slope(vM: Any) -> Any:
+    """d f_V / d v~ (> 0)."""
+    ca = _ca()
+    x = _D2 * vM + _D3
+    return _D1 * _D2 / ca.sqrt(x * x + 1.0)
 
 
 def tendon_shift(kT: Any, kT_reference: float = 35.0) -> Any:
@@ -191,11 +199,7 @@ def solve_fibre_velocity(c: Any, r: Any, beta: float, iterations: int = 6) -> An
     mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo) * 0.999
     v = force_velocity_inverse(mid + half * ca.tanh((target - mid) / half))
     for _ in range(iterations):
-        x = _D2 * v + _D3
-        root = ca.sqrt(x * x + 1.0)
-        g = c * (_D1 * ca.log(x + root) + _D4) + beta * v - r
-        dg = c * _D1 * _D2 / root + beta
-        v = v - g / dg
+        v = v - (c * force_velocity(v) + beta * v - r) / (c * force_velocity_slope(v) + beta)
     return v
 
 
