@@ -604,7 +604,8 @@ class ForwardView(Protocol):
       dt) -> sdot``), the same object for every view of one model; the
       simulation loop applies ``tau_applied`` through ``qfrc_applied``,
       advances ``a`` with ``adot`` (explicit Euler at the MuJoCo time step)
-      and ``s`` by ``dt sdot``.
+      and then ``s`` by ``dt sdot`` (``muscle_state`` at the posture and
+      activations the step ends in, the states ``s`` it starts from).
     * ``simulator()``: a stepper with ``reset(q, qdot, a, a_torque, s)``,
       ``step(e, e_torque)``, ``data``, ``a`` (activations) and ``s`` (extra
       muscle states).

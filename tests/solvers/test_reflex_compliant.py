@@ -44,16 +44,17 @@ def test_stored_walking_design_runs_with_compliant_tendons_without_nan(run) -> N
 
 
 def test_kernel_steps_the_tendon_forces_with_the_models_compiled_step(run) -> None:
-    """F = F_max F~T at every step; s_{k+1} = s_k + dt sdot_k with sdot_k the CasADi view's muscle_state_step."""
+    """F = F_max F~T at every step; s_{k+1} = s_k + dt sdot_k with sdot_k the CasADi view's muscle_state_step
+    at the posture and activations of t_k+1 and the tendon forces of t_k."""
     model, res = run
     view = model.casadi_view()
     n, dt = len(res.time), 0.002
     F = np.asarray(view.forward_forces.map(n)(q=res.q.T, qdot=res.qdot.T, a=res.a.T, s=res.s.T)["F"]).T
     np.testing.assert_allclose(res.F, F, rtol=1e-9, atol=1e-9 * np.abs(F).max())
     np.testing.assert_allclose(res.F, res.s * model.max_muscle_forces(), rtol=1e-12)
-    sd = np.asarray(view.muscle_state_step.map(n)(q=res.q.T, qdot=res.qdot.T, a=res.a.T, s=res.s.T,
-                                                  dt=np.full((1, n), dt))["sdot"]).T
-    np.testing.assert_allclose(res.sdot, sd, rtol=1e-9, atol=1e-9 * np.abs(sd).max())
+    sd = np.asarray(view.muscle_state_step.map(n - 1)(q=res.q[1:].T, qdot=res.qdot[1:].T, a=res.a[1:].T,
+                                                      s=res.s[:-1].T, dt=np.full((1, n - 1), dt))["sdot"]).T
+    np.testing.assert_allclose(res.sdot[:-1], sd, rtol=1e-9, atol=1e-9 * np.abs(sd).max())
     np.testing.assert_allclose(res.s[1:], res.s[:-1] + dt * res.sdot[:-1], rtol=0, atol=1e-12)
 
 

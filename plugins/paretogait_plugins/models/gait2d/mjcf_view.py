@@ -331,8 +331,8 @@ class Simulator:
     states ``s`` (compliant tendons: F~T; empty with rigid tendons), NumPy.
     ``step(e, e_torque)`` advances one MuJoCo time step: forces from the
     current state and activations, ``mj_step``, then explicit Euler on the De
-    Groote activation dynamics and the CasADi view's ``muscle_state_step``
-    on ``s`` (both at the state before the step).
+    Groote activation dynamics and then the CasADi view's ``muscle_state_step``
+    on ``s`` (at the new posture and activations, as the reflex kernel).
     """
 
     def __init__(self, view: MujocoView) -> None:
@@ -400,15 +400,12 @@ class Simulator:
             self.F = forces[1]
         if e_torque is not None:
             d.ctrl[:] = e_torque
-        dt = self.model.opt.timestep
-        sdot = None
-        if self.view.n_states:
-            sdot = np.asarray(self.view.casadi.muscle_state_step(
-                q=self.q, qdot=self.qdot, a=self.a, s=self.s, dt=dt)["sdot"], dtype=float).ravel()
         self._mj_step(self.model, d)
-        if sdot is not None:
-            self.s = self.s + dt * sdot
         self.a = self.a + self.model.opt.timestep * self.activation_rate(np.asarray(e, dtype=float), self.a)
+        if self.view.n_states:  # at the new posture and activations, as the reflex kernel
+            dt = self.model.opt.timestep
+            self.s = self.s + dt * np.asarray(self.view.casadi.muscle_state_step(
+                q=self.q, qdot=self.qdot, a=self.a, s=self.s, dt=dt)["sdot"], dtype=float).ravel()
 
     @property
     def q(self) -> np.ndarray:
