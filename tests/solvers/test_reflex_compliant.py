@@ -70,3 +70,16 @@ def test_the_record_has_the_tendon_states_and_consistent_fibre_velocities(run) -
     r = np.asarray(view.muscle_state_residual.map(keep.size)(
         q=res.q[keep].T, qdot=res.qdot[keep].T, a=res.a[keep].T, s=res.s[keep].T, sdot=res.sdot[keep].T)["residual"])
     assert np.median(np.abs(r)) < 0.05, np.median(np.abs(r))
+
+
+def test_compiled_signals_equal_the_casadi_path_with_tendon_states(run) -> None:
+    """FastSignals (the CMA-ES loop's compiled signals) pass s and sdot like the CasADi path does."""
+    from paretogait_plugins.solvers.reflex.record import FastSignals, _signals, signals_function
+
+    model, res = run
+    keep = np.arange(0, len(res.time), 7)
+    fast = FastSignals(model, ("edot", "vM", "s"))(res, keep)
+
+    full = _signals(model, res, keep, signals_function(model, ("edot", "vM", "s")))
+    for name in ("edot", "vM", "s"):
+        np.testing.assert_allclose(fast[name], full[name], rtol=1e-9, atol=1e-9 * np.abs(full[name]).max(), err_msg=name)
