@@ -10,6 +10,8 @@ are in docs/physiology.md.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -103,3 +105,35 @@ def test_walking_with_compliant_tendons_converges_and_stretches_the_achilles_ten
     assert 25 <= int(np.argmax(s[soleus])) <= 60
     failed = [f"{what}: {value}" for what, ok, value in walking_checks(gait_figures(model, traj)) if not ok]
     print("walking checks not met:", failed)
+    _resimulation_agrees(model, res)
+
+
+def _resimulation_agrees(model, res) -> None:
+    """An independent check of the implicit formulation: CVODES on the explicit dynamics
+    (``muscle_state_dynamics``: the Hill equilibrium solved for the fibre velocity), restarted
+    at every node with the optimal excitations, reproduces the collocated tendon forces.
+    Measured: one-step RMS 0.0005 (max 0.008) in F~T, 0.04 deg in the joints; with wrong
+    excitations (all 0.01) the tendon forces miss by 0.011 RMS."""
+    from paretogait_plugins.solvers.collocation.consistency import resimulate
+    from test_gait_physiology import NADIR, UTOPIA
+
+    from paretogait.config import NormalizationSection, load_study_file
+    from paretogait.runner import build_study
+
+    spec = load_study_file(Path(__file__).resolve().parents[2] / "studies" / "walking_compliant.toml")
+    norm = NormalizationSection(kind="fixed", utopia=list(UTOPIA), nadir=list(NADIR))
+    built = build_study(spec.model_copy(update={"normalization": norm}))
+    parts = built.solver.transcription(built.problem).unpack(res.solution["V"])  # the cached NLP's layout
+    X, U, T = parts["X"], parts["U"], float(parts["T"][0])
+    lay = model.layout()
+    nq, nm, ns = lay.nq, lay.nm, lay.ns
+
+    def tendon_rms(U_: np.ndarray) -> float:
+        step = resimulate(model, X, U_, T, restart=True)
+        return float(np.sqrt(np.mean((step[-ns:] - X[-ns:]) ** 2)))
+
+    good = tendon_rms(U)
+    wrong = U.copy()
+    wrong[nq:nq + nm] = 0.01
+    assert good < 0.002, good
+    assert tendon_rms(wrong) > 5 * good
