@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Literal
 
 from paretogait.errors import InputError
 from paretogait.interfaces import (
@@ -136,7 +136,7 @@ class Gait2D(GaitModel):
         parameter_file: str | None = None,
         name_prefix: str = "",
         toes: bool = False,
-        tendons: str = "rigid",
+        tendons: Literal["rigid", "compliant"] = "rigid",
     ) -> None:
         self.body_mass = body_mass
         self.height = height
