@@ -141,3 +141,22 @@ def test_muscle_state_step_is_stable_at_2_ms_where_explicit_euler_is_not(complia
     with np.errstate(all="ignore"):
         euler = _isolated_step(v, q, qd, a, s0, 0.002, 50, explicit=True)
     assert not (np.all(np.isfinite(euler)) and euler.min() >= 0.0 and np.abs(euler[-1] - s_eq).max() < 1e-3)
+
+
+def test_walking_compliant_study_builds_the_compliant_variant() -> None:
+    from paretogait import load_study_file, paths
+    from paretogait.runner import build_study
+
+    built = build_study(load_study_file(paths.project_root() / "studies" / "walking_compliant.toml"))
+    assert built.model.tendons == "compliant" and built.model.layout().ns == 18
+    assert built.model.toes is False
+
+
+def test_bad_tendons_in_a_study_file_is_refused_by_study_check(tmp_path) -> None:
+    from paretogait import paths
+    from paretogait.testing.cli import assert_user_error, invoke
+
+    text = (paths.project_root() / "studies" / "walking_compliant.toml").read_text()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace('tendons = "compliant"', 'tendons = "elastic"'))
+    assert_user_error(invoke("study", "check", str(bad)), "model.tendons", "'rigid' or 'compliant'", "elastic")
