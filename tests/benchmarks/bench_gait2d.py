@@ -55,7 +55,7 @@ def main() -> None:
     print(f"Simulator.step (muscles + passive + mj_step): {1e6 * step:.1f} us")
     q = np.zeros(12)
     a = np.full(18, 0.1)
-    print(f"  forward_forces plain call: {1e6 * _per_call(lambda: view.forward_forces(q, q, a), 2000):.1f} us")
+    print(f"  forward_forces plain call: {1e6 * _per_call(lambda: view.forward_forces(q=q, qdot=q, a=a, s=np.zeros(0)), 2000):.1f} us")
     print(
         "  MujocoView.applied_forces (buffered): "
         f"{1e6 * _per_call(lambda: mv.applied_forces(sim.data.qpos, sim.data.qvel, a), 5000):.1f} us"

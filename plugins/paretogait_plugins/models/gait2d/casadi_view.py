@@ -14,11 +14,13 @@ points at once.  Vector layouts (nq = 12, nm = 18, na = 3, ns = 4):
 
 Implicit skeleton dynamics for collocation (Falisse et al. 2019): take
 ``qddot`` as a control and impose ``dynamics_residual(q, qdot, qddot, a,
-a_torque) == 0`` at every collocation point (nq equations, including the
+a_torque, s) == 0`` at every collocation point (nq equations, including the
 three pelvis coordinates, which have no actuator: no residual forces).
 With ``adot = activation_dynamics(e, a)`` and ``a_torque_dot =
 torque_activation_dynamics(e_torque, a_torque)`` the state is
-``(q, qdot, a, a_torque)`` and the controls ``(qddot, e, e_torque)``.
+``(q, qdot, a, a_torque, s)`` and the controls ``(qddot, e, e_torque,
+sdot)``; with compliant tendons also ``muscle_state_residual(q, qdot, a, s,
+sdot) == 0`` (De Groote 2016's implicit tendon dynamics).
 
 Functions (inputs -> outputs):
 
@@ -31,22 +33,29 @@ Functions (inputs -> outputs):
 ``mass_matrix(q) -> (M[nq x nq])``, ``bias_forces(q, qdot) -> (bias[nq])``
     ``tau_id = M qddot + bias`` when ``f_sphere = 0``.
 ``muscle_geometry(q) -> (lMT[nm], R[nm x nq])``: ``R = -d lMT / dq``.
-``muscle_forces(q, qdot, a) -> (F, lMtilde, vM, vMtilde, F_ce, F_pass, f_L, lMT, vMT, tau_muscle)``
+``muscle_forces(q, qdot, a, s, sdot) -> (F, lMtilde, vM, vMtilde, F_ce, F_pass, f_L, lMT, vMT, tau_muscle)``
+    ``s``, ``sdot``: the normalised tendon forces F~T and their rates with
+    ``tendons = "compliant"`` (nm each; size 0 with rigid tendons).
 ``passive_torques(q, qdot) -> (tau_passive[nq])``
 ``actuator_torques(a_torque) -> (tau_actuator[nq])``
-``joint_torques(q, qdot, a, a_torque) -> (tau, tau_muscle, tau_passive, tau_actuator)``
+``joint_torques(q, qdot, a, a_torque, s) -> (tau, tau_muscle, tau_passive, tau_actuator)``
 ``contact(q, qdot) -> (f_sphere[2 x ns], grf_r[2], grf_l[2], tau_contact[nq], depth[ns], point[2 x ns])``
-``dynamics_residual(q, qdot, qddot, a, a_torque) -> (residual[nq])``
+``dynamics_residual(q, qdot, qddot, a, a_torque, s) -> (residual[nq])``
     ``inverse_dynamics(q, qdot, qddot, contact forces) - tau``.
 ``activation_dynamics(e, a) -> (adot[nm])``
 ``torque_activation_dynamics(e_torque, a_torque) -> (a_torque_dot[na])``
-``metabolic(q, qdot, a, e) -> (edot, Adot, Mdot, Sdot, Wdot)`` (W per muscle)
-``forward_forces(q, qdot, a) -> (tau_applied[nq], F[nm])``
+``metabolic(q, qdot, a, e, s, sdot) -> (edot, Adot, Mdot, Sdot, Wdot)`` (W per muscle)
+``forward_forces(q, qdot, a, s) -> (tau_applied[nq], F[nm])``
     muscle + passive joint torques, what the MuJoCo view applies through
     ``qfrc_applied``; the linear spring and damper of a coordinate marked
     ``forward_joint_passive`` (the toes variant's MTP) are left out, the MJCF
     has them as MuJoCo joint ``stiffness``/``damping``.
-``signals(q, qdot, qddot, a, e, a_torque, e_torque) -> every named signal``
+``muscle_state_residual(q, qdot, a, s, sdot)``, ``muscle_state_dynamics(q, qdot, a, s)``,
+``muscle_state_step(q, qdot, a, s, dt)``, ``muscle_state_initial(q, qdot, a)``
+    the compliant tendons' Hill equilibrium, its explicit solution, the
+    forward simulation's step and a consistent initial state (see
+    :func:`_muscle_state_functions`; empty with rigid tendons).
+``signals(q, qdot, qddot, a, e, a_torque, e_torque, s, sdot) -> every named signal``
     outputs named as in ``model.signals()``.
 """
 
