@@ -1,11 +1,12 @@
 """One row of docs/physiology.md: a study's prediction with one model or solver change (run on demand).
 
     python tests/benchmarks/physiology_variant.py TAG [--study walking_collocation.toml]
-        [--param SECTION:KEY=VALUE ...] [--solver KEY=JSON ...] [--out DIR]
+        [--param SECTION:KEY=VALUE ...] [--solver KEY=JSON ...] [--model KEY=JSON ...] [--out DIR]
 
 ``--param`` replaces the line ``KEY = ...`` of ``[SECTION]`` in a copy of
 ``data/models/gait2d/parameters.toml`` (VALUE as TOML text), used as the
-model's ``parameter_file``; ``--solver`` updates a ``[solver]`` setting.
+model's ``parameter_file``; ``--solver`` updates a ``[solver]`` setting and
+``--model`` a ``[model]`` one (e.g. ``--model 'contact="falisse2019"'``).
 Solves the study's first weight vector with the fixed anchors of
 ``tests/solvers/test_gait_physiology.py`` and prints the issue-12 criteria
 and figures (``paretogait.physiology``) against the study's reference for
@@ -20,6 +21,7 @@ Examples (the rows of docs/physiology.md)::
     python tests/benchmarks/physiology_variant.py minact05 --solver min_activation=0.05
     python tests/benchmarks/physiology_variant.py base                      # the study as committed
     python tests/benchmarks/physiology_variant.py pen10 --solver grf_penalty=10
+    python tests/benchmarks/physiology_variant.py fal19 --model 'contact="falisse2019"'
     python tests/benchmarks/physiology_variant.py run_pen10_l25 --study running_collocation.toml \\
         --solver grf_penalty=10 --solver grf_limit=2.5
 """
@@ -75,6 +77,7 @@ def main() -> int:
     ap.add_argument("--study", default="walking_collocation.toml")
     ap.add_argument("--param", action="append", default=[])
     ap.add_argument("--solver", action="append", default=[])
+    ap.add_argument("--model", action="append", default=[])
     ap.add_argument("--out", type=Path, default=Path("."))
     args = ap.parse_args()
     running = "running" in args.study
@@ -84,6 +87,9 @@ def main() -> int:
                                                                          nadir=list(n))})
     if args.solver:
         spec = spec.with_solver_settings(**{k: json.loads(v) for k, v in (s.split("=", 1) for s in args.solver)})
+    if args.model:
+        settings = {k: json.loads(v) for k, v in (s.split("=", 1) for s in args.model)}
+        spec = spec.model_copy(update={"model": spec.model.model_copy(update=settings)})
     with tempfile.TemporaryDirectory() as tmp:
         if args.param:
             path = variant_parameters(args.param, Path(tmp))

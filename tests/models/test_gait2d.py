@@ -405,6 +405,7 @@ def test_plugin_rules(model: Gait2D) -> None:
     assert not hasattr(clone, "casadi_view_")
     assert clone.get_params() == {
         "body_mass": 75.0, "height": 1.75, "parameter_file": None, "name_prefix": "", "toes": model.toes,
+        "contact": "default",
     }
     assert model.capabilities == frozenset({"casadi", "mujoco"})
 

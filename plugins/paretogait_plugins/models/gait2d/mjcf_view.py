@@ -27,7 +27,21 @@ excitation-to-activation dynamics with the same time constant and
 
 Contact: the same spheres, with MuJoCo's soft contact (``solref``,
 ``solimp``, Coulomb friction from the parameter file) instead of the smooth
-Hunt-Crossley law; the MuJoCo pair is stiffer (see the README).
+Hunt-Crossley law.  Default contact: MuJoCo's default ``solref``/``solimp``, a
+stiffer pair than the CasADi view's (see the README).  A contact model with
+``[contact_models.<name>.mujoco] stiffness``/``damping`` (N/m, N s/m) is
+calibrated to the CasADi view's law (README, "Contact models").  MuJoCo's
+condim-3 contact with its default pyramidal cone has four edge constraints;
+each carries, at rest, ``aref / R`` with ``aref = -b v - k imp r`` (penetration
+``r``, impedance ``imp`` of ``solimp``) and ``R = (1 - imp) / imp * 2 mu^2 (1 + mu^2) w``
+(``w``: the sphere body's translational ``body_invweight0``, measured: MuJoCo
+4.1), so the normal force is ``4 (k imp r + b v) imp / ((1 - imp) 2 mu^2 (1 + mu^2) w)``.
+Each sphere therefore gets ``k = stiffness c``, ``b = damping c`` with
+``c = mu^2 (1 + mu^2) w / 2``, written as the direct-form
+``solref = (-k dmax^2, -b dmax)`` (MuJoCo: ``k = -solref[0] / dmax^2``,
+``b = -solref[1] / dmax``), and ``priority = 1`` (a sphere/floor pair uses the
+sphere's values): the normal force ``(stiffness imp r + damping v) imp / (1 - imp)``
+then depends on no mass.  ``w`` is read from a first compile of the same model.
 """
 
 from __future__ import annotations
@@ -66,13 +80,43 @@ def build_mjcf(params: Parameters, *, locked: dict[str, float] | None = None) ->
     makes a rigid body of the locked chain (the drop test uses it).
     """
     locked = dict(locked or {})
-    P = params
-    unknown = set(locked) - set(P.coordinates)
+    unknown = set(locked) - set(params.coordinates)
     if unknown:
         raise ValueError(f"cannot lock unknown coordinates {sorted(unknown)}")
+    if "stiffness" not in params.mujoco:
+        return _mjcf(params, locked, None)
+    return _mjcf(params, locked, calibrated_solref(params, _mjcf(params, locked, None)))
+
+
+def calibrated_solref(params: Parameters, xml: str) -> dict[str, tuple[float, float]]:
+    """Sphere name -> direct-form ``solref`` giving ``[mujoco] stiffness``/``damping`` (N/m, N s/m).
+
+    ``xml``: the model compiled once to read each sphere body's ``body_invweight0``.
+    """
+    import mujoco
+
+    mj = params.mujoco
+    dmax = float(mj["solimp"][1])
+    stiffness, damping = float(mj["stiffness"]), float(mj["damping"])
+    if not (stiffness > 0.0 and damping >= 0.0):
+        raise ValueError("gait2d [mujoco] stiffness must be > 0 and damping >= 0")
+    mu = float(mj.get("friction", 0.8))
+    m = mujoco.MjModel.from_xml_string(xml)
+    out: dict[str, tuple[float, float]] = {}
+    for s in params.spheres:
+        c = mu * mu * (1.0 + mu * mu) * float(m.body_invweight0[m.body(s.body).id, 0]) / 2.0
+        out[s.name] = (-stiffness * c * dmax * dmax, -damping * c * dmax)
+    return out
+
+
+def _mjcf(params: Parameters, locked: dict[str, float], sphere_solref: dict[str, tuple[float, float]] | None) -> str:
+    P = params
     mj = P.mujoco
     solref = " ".join(_f(v) for v in mj.get("solref", [0.02, 1.0]))
     solimp = " ".join(_f(v) for v in mj.get("solimp", [0.9, 0.95, 0.001, 0.5, 2.0]))
+    # calibrated contact: the sphere's solref is used (a sphere/floor pair takes the parameters of the
+    # geom of higher priority)
+    priority = ' priority="1"' if sphere_solref is not None else ""
     mu = _f(mj.get("friction", 0.8))
     children: dict[str | None, list[Any]] = {}
     for b in P.bodies:
@@ -139,10 +183,11 @@ def build_mjcf(params: Parameters, *, locked: dict[str, float] | None = None) ->
                 )
         for s in P.spheres:
             if s.body == b.name:
+                ref = solref if sphere_solref is None else " ".join(_f(v) for v in sphere_solref[s.name])
                 out(
                     f'{ind}  <geom name="{s.name}" type="sphere" size="{_f(s.radius)}" pos="{_vec3(s.pos)}" '
                     f'contype="1" conaffinity="0" condim="3" group="0" friction="{mu} 0.005 0.0001" '
-                    f'solref="{solref}" solimp="{solimp}" rgba="0.2 0.2 0.2 1"/>'
+                    f'solref="{ref}" solimp="{solimp}"{priority} rgba="0.2 0.2 0.2 1"/>'
                 )
         for k in kids:
             emit(k, depth + 1)

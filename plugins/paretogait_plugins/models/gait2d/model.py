@@ -92,6 +92,12 @@ class Gait2D(GaitModel):
       and a passive MTP spring and damper (``[toes]`` and
       ``[coordinates.mtp_angle]`` in the parameter file; sources in the README).
       ``False`` (default) is the model as before, bit for bit.
+    * ``contact``: the foot-ground contact: ``"default"`` (the ``[contact]``
+      table: 2D_gait.osim's two spheres per foot, twice its stiffness; the
+      model as before, bit for bit) or a table ``[contact_models.<name>]`` of
+      the parameter file, e.g. ``"falisse2019"`` (the six spheres of Falisse
+      et al. 2019, their contact law, and MuJoCo contact parameters calibrated
+      to it; sources in the README, "Contact models").
     * ``name_prefix``: a prefix put before every coordinate, body, contact
       sphere, muscle and torque-actuator name (``""``: the parameter file's
       names).  The physics is unchanged; the contract tests use it to show
@@ -124,12 +130,14 @@ class Gait2D(GaitModel):
         parameter_file: str | None = None,
         name_prefix: str = "",
         toes: bool = False,
+        contact: str = "default",
     ) -> None:
         self.body_mass = body_mass
         self.height = height
         self.parameter_file = parameter_file
         self.name_prefix = name_prefix
         self.toes = toes
+        self.contact = contact
 
     # ------------------------------------------------------------ parameters
     def parameter_path(self) -> Path:
@@ -140,7 +148,7 @@ class Gait2D(GaitModel):
         if getattr(self, "params_", None) is None:
             self.params_ = load_parameters(
                 self.parameter_path(), body_mass=self.body_mass, height=self.height, prefix=self.name_prefix,
-                toes=self.toes,
+                toes=self.toes, contact=self.contact,
             )
         return self.params_
 

@@ -278,28 +278,39 @@ def torque_actuator_names_from(raw: dict[str, Any], *, toes: bool = False) -> li
 
 
 def load_parameters(
-    path: str | Path, *, body_mass: float, height: float, prefix: str = "", toes: bool = False
+    path: str | Path, *, body_mass: float, height: float, prefix: str = "", toes: bool = False,
+    contact: str = "default",
 ) -> Parameters:
     """Read the parameter file at ``path`` and scale it to the subject (names with ``prefix``).
 
     ``toes``: the variant with a metatarsophalangeal joint, a toe segment and a
     toe contact sphere per foot (the parameter file's ``[toes]`` table).
+    ``contact``: ``"default"`` (the ``[contact]`` table) or the name of a table
+    ``[contact_models.<name>]`` (spheres, contact law and MuJoCo contact of a
+    published foot, see the README, "Contact models").
     """
     if not isinstance(toes, bool):
         raise InputError(f"The 'toes' parameter of gait2d must be true or false; got {toes!r}")
+    if not isinstance(contact, str) or not contact:
+        raise InputError(f"The 'contact' parameter of gait2d must be a contact model name; got {contact!r}")
     for what, value in (("body_mass", body_mass), ("height", height)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
             raise InputError(f"The {what!r} parameter of gait2d must be > 0; got {value!r}")
     if not (isinstance(prefix, str) and (prefix == "" or prefix.replace("_", "").isalnum())):
         raise InputError(f"The 'name_prefix' parameter of gait2d must be letters, digits and '_'; got {prefix!r}")
     raw = read_toml(path)
+    models = raw.get("contact_models", {})
+    if contact != "default" and contact not in models:
+        known = ", ".join(["default", *models])
+        raise InputError(f"The 'contact' parameter of gait2d must be one of {known}; got {contact!r}")
     try:
-        return with_prefix(_build(raw, float(body_mass), float(height), str(path), toes=toes), prefix)
+        return with_prefix(_build(raw, float(body_mass), float(height), str(path), toes=toes, contact=contact), prefix)
     except KeyError as exc:
         raise InputError(f"gait2d parameter file {str(path)!r} lacks the entry {exc}") from None
 
 
-def _build(raw: dict[str, Any], M: float, H: float, source: str, *, toes: bool = False) -> Parameters:
+def _build(raw: dict[str, Any], M: float, H: float, source: str, *, toes: bool = False,
+           contact: str = "default") -> Parameters:
     coordinates = coordinates_for(toes=toes)
     seg = raw["segments"]
     moco = raw["moco"]
@@ -434,13 +445,24 @@ def _build(raw: dict[str, Any], M: float, H: float, source: str, *, toes: bool =
             )
         )
 
+    toe_spheres_raw = raw["toes"]["spheres"] if toes else {}
+    contact_raw = raw["contact"]
+    if contact != "default":
+        # a contact model: its spheres replace the default ones; the foot segment
+        # (mass, COM, inertia: from the default ball sphere above) is unchanged
+        contact_raw = raw["contact_models"][contact]
+        spheres_raw, toe_spheres_raw = _contact_model_spheres(contact_raw, raw, toes=toes)
+        sphere_local = {
+            name: moco_point("calcn", _vec(s["location_moco"], f"contact_models.{contact}.spheres.{name}"))
+            for name, s in spheres_raw.items()
+        }
     spheres_list = [
         Sphere(f"{name}_{side}", f"foot_{side}", _t(sphere_local[name]), float(s["radius"]), side)
         for side in SIDES
         for name, s in spheres_raw.items()
     ]
     if toes:
-        bodies, spheres_list = _add_toes(raw, bodies, spheres_list, s_foot, calcn_moco)
+        bodies, spheres_list = _add_toes(raw, bodies, spheres_list, s_foot, calcn_moco, toe_spheres_raw)
     spheres = tuple(sorted(spheres_list, key=lambda sp: SIDES.index(sp.side)))  # stable: per side
 
     # ---------------------------------------------------------- ranges, passive
@@ -560,7 +582,9 @@ def _build(raw: dict[str, Any], M: float, H: float, source: str, *, toes: bool =
                 )
             )
 
-    contact = {k: float(v) for k, v in raw["contact"].items() if not isinstance(v, dict)}
+    contact_law = {k: float(v) for k, v in contact_raw.items() if not isinstance(v, dict)}
+    mujoco = dict(raw.get("mujoco", {}))
+    mujoco.update(contact_raw.get("mujoco", {}) if contact != "default" else {})
     return Parameters(
         body_mass=M,
         height=H,
@@ -572,17 +596,46 @@ def _build(raw: dict[str, Any], M: float, H: float, source: str, *, toes: bool =
         torque_actuators=tuple(actuators),
         ranges=ranges,
         passive=passive,
-        contact=contact,
+        contact=contact_law,
         muscle_model=mm,
-        mujoco=dict(raw.get("mujoco", {})),
+        mujoco=mujoco,
         scales=scales,
         source=source,
         raw=raw,
     )
 
 
+def _contact_model_spheres(
+    spec: dict[str, Any], raw: dict[str, Any], *, toes: bool
+) -> tuple[dict[str, dict[str, Any]], dict[str, dict[str, Any]]]:
+    """(foot spheres in the Moco calcn frame, toe-segment spheres in the Moco toes frame) of a contact model.
+
+    A sphere is given either in the calcn frame (``location_moco``) or in the
+    toes frame (``location_toes_moco``, origin at the MTP joint).  Without the
+    toes variant the toes are welded to the foot at ``[toes] mtp_in_calcn`` (as
+    in the source models), so a toes-frame sphere is moved into the calcn frame.
+    """
+    mtp = _vec(raw["toes"]["mtp_in_calcn"], "toes.mtp_in_calcn")
+    foot: dict[str, dict[str, Any]] = {}
+    toe: dict[str, dict[str, Any]] = {}
+    for name, s in spec["spheres"].items():
+        if ("location_moco" in s) == ("location_toes_moco" in s):
+            raise InputError(f"gait2d contact sphere {name!r}: give exactly one of location_moco, location_toes_moco")
+        radius = float(s["radius"])
+        if not radius > 0.0:
+            raise InputError(f"gait2d contact sphere {name!r}: radius must be > 0; got {radius!r}")
+        if "location_moco" in s:
+            foot[name] = {"location_moco": list(_vec(s["location_moco"], name)), "radius": radius}
+        elif toes:
+            toe[name] = {"location_moco": list(_vec(s["location_toes_moco"], name)), "radius": radius}
+        else:
+            foot[name] = {"location_moco": list(mtp + _vec(s["location_toes_moco"], name)), "radius": radius}
+    return foot, toe
+
+
 def _add_toes(
-    raw: dict[str, Any], bodies: list[Body], spheres: list[Sphere], s_foot: float, calcn_moco: np.ndarray
+    raw: dict[str, Any], bodies: list[Body], spheres: list[Sphere], s_foot: float, calcn_moco: np.ndarray,
+    toe_spheres: dict[str, dict[str, Any]],
 ) -> tuple[list[Body], list[Sphere]]:
     """The toes variant: split each foot into the foot proper and a toe segment on an MTP pin joint.
 
@@ -591,7 +644,7 @@ def _add_toes(
     talus + calcn + toes).  The foot proper takes the rest, placed so that with
     the toes straight (q_mtp = 0) foot and toes together have the default foot's
     mass, centre of mass and moment of inertia: the variant changes only what the
-    joint adds.  The toe spheres are given in the Moco toes frame.
+    joint adds.  ``toe_spheres`` (name -> location_moco, radius) are given in the Moco toes frame.
     """
     spec = raw["toes"]
     mtp = s_foot * (calcn_moco + _vec(spec["mtp_in_calcn"], "toes.mtp_in_calcn"))
@@ -620,13 +673,13 @@ def _add_toes(
         toes_bodies.append(
             Body(f"toes_{side}", b.name, f"mtp_angle_{side}", _t(mtp), m_t, _t(com_toes_local), i_t)
         )
-    toe_spheres = [
+    toe_spheres_list = [
         Sphere(f"{name}_{side}", f"toes_{side}", _t(s_foot * _vec(sp["location_moco"], f"toes.spheres.{name}")),
                float(sp["radius"]), side)
         for side in SIDES
-        for name, sp in spec["spheres"].items()
+        for name, sp in toe_spheres.items()
     ]
-    return out + toes_bodies, spheres + toe_spheres
+    return out + toes_bodies, spheres + toe_spheres_list
 
 
 def with_prefix(P: Parameters, prefix: str) -> Parameters:
