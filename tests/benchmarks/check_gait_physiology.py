@@ -10,9 +10,12 @@ Prints every figure of the walking and running criteria for both lower levels:
   ``studies/running_collocation.toml``, equal weights, weighted Chebyshev, the
   fixed anchors of that test; running is compared with Hamner 2013 at 4 m/s
   (the study's reference is 3 m/s; the issue allows either);
+* collocation walking with the Falisse 2019 foot contact
+  (``studies/walking_falisse_contact.toml``, same anchors; reported, not in the exit status);
 * reflex (issue 12): 10 s simulations of the stored designs of
-  ``studies/walking_reflex.toml`` and ``studies/running_reflex.toml`` (their
-  ``initial`` design), raw 1 kHz samples after the first second.
+  ``studies/walking_reflex.toml``, ``studies/walking_reflex_falisse_contact.toml``
+  and ``studies/running_reflex.toml`` (their ``initial`` design), raw 1 kHz
+  samples after the first second.
 
 Exits 1 when an issue-4 criterion fails (issue-12 criteria are reported,
 docs/physiology.md lists which hold).
@@ -59,13 +62,17 @@ def collocation() -> bool:
 
     data = shared_data_or_skip()
     refs = {"walking_collocation.toml": data / "falisse2019" / "tidy_falisse2019.csv",
+            "walking_falisse_contact.toml": data / "falisse2019" / "tidy_falisse2019.csv",
             "running_collocation.toml": data / "hamner2013" / "tidy_hamner2013_4ms.csv"}
     ok_all = True
     penalty = {"grf_penalty": 10.0, "grf_limit": 1.4}
-    for study, checks, human, norm, extra in (
-            ("walking_collocation.toml", walking_checks, walking_criteria, (UTOPIA, NADIR), {}),
-            ("walking_collocation.toml", walking_checks, walking_criteria, (UTOPIA, NADIR), penalty),
-            ("running_collocation.toml", running_checks, running_criteria, (RUN_UTOPIA, RUN_NADIR), {})):
+    # (study, issue-4 checks, issue-12 criteria, anchors, solver settings, counts in the exit status);
+    # the Falisse 2019 contact (docs/physiology.md, fal19) is reported only: its spheres sink beyond issue 4's 2 cm
+    for study, checks, human, norm, extra, counted in (
+            ("walking_collocation.toml", walking_checks, walking_criteria, (UTOPIA, NADIR), {}, True),
+            ("walking_collocation.toml", walking_checks, walking_criteria, (UTOPIA, NADIR), penalty, True),
+            ("walking_falisse_contact.toml", walking_checks, walking_criteria, (UTOPIA, NADIR), {}, False),
+            ("running_collocation.toml", running_checks, running_criteria, (RUN_UTOPIA, RUN_NADIR), {}, True)):
         t0 = time.perf_counter()
         model, res = solve_study(study, *norm, **extra)
         wall = time.perf_counter() - t0
@@ -73,7 +80,7 @@ def collocation() -> bool:
               f"{res.iterations} iterations, "
               f"{wall:.1f} s (IPOPT {res.info.get('t_solver', float('nan')):.1f} s)")
         if res.state != "COMPLETE":
-            ok_all = False
+            ok_all = ok_all and not counted
             continue
         g = gait_figures(model, res.trajectory)
         print(f"  half cycle {res.info['half_cycle_duration']:.3f} s; GRF peaks "
@@ -81,7 +88,8 @@ def collocation() -> bool:
               f"{g['stance_fraction']:.3f}; flight {g['flight_fraction']:.2f}; swing knee flexion "
               f"{g['knee_swing_flexion_deg']:.1f} deg; deepest sphere {100 * g['max_penetration']:.2f} cm")
         print(" issue 4:")
-        ok_all &= _print(checks(g)) == 0
+        failed = _print(checks(g))
+        ok_all &= failed == 0 or not counted
         h = human_figures(model, res.trajectory, load_reference(refs[study]))
         print(f" issue 12 (against {refs[study].name}; half cycle {res.info['half_cycle_duration']:.3f} s, "
               f"bounds {load_duration(study)}):")
@@ -109,6 +117,8 @@ def reflex() -> None:
 
     data = shared_data_or_skip()
     for study, running, ref in (("walking_reflex.toml", False, data / "falisse2019" / "tidy_falisse2019.csv"),
+                                ("walking_reflex_falisse_contact.toml", False,
+                                 data / "falisse2019" / "tidy_falisse2019.csv"),
                                 ("running_reflex.toml", True, data / "hamner2013" / "tidy_hamner2013_4ms.csv")):
         spec = load_study_file(ROOT / "studies" / study)
         design = Path(spec.solver.params["initial"]).name
