@@ -109,6 +109,18 @@ def test_a_sphere_needs_exactly_one_frame(tmp_path) -> None:
         Gait2D(contact="falisse2019", parameter_file=str(bad)).parameters()
 
 
+def test_a_contact_model_needs_every_law_entry(tmp_path) -> None:
+    from paretogait_plugins.models.gait2d.model import default_parameter_file
+
+    text = default_parameter_file().read_text()
+    marker = "[contact_models.falisse2019]\nstiffness = 1000000.0"
+    assert marker in text
+    bad = tmp_path / "p.toml"
+    bad.write_text(text.replace(marker, "[contact_models.falisse2019]"))
+    with pytest.raises(InputError, match="'falisse2019' lacks the contact-law entries stiffness"):
+        Gait2D(contact="falisse2019", parameter_file=str(bad)).parameters()
+
+
 # ------------------------------------------------------------- the two views
 @pytest.mark.parametrize("load", [0.0, 0.5, 1.0, 2.0])
 def test_both_views_sink_equally_under_a_load(fal: Gait2D, stance: np.ndarray, load: float) -> None:

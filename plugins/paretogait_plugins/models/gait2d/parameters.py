@@ -583,6 +583,9 @@ def _build(raw: dict[str, Any], M: float, H: float, source: str, *, toes: bool =
             )
 
     contact_law = {k: float(v) for k, v in contact_raw.items() if not isinstance(v, dict)}
+    missing = sorted(k for k, v in raw["contact"].items() if not isinstance(v, dict) and k not in contact_law)
+    if missing:
+        raise InputError(f"gait2d contact model {contact!r} lacks the contact-law entries {', '.join(missing)}")
     mujoco = dict(raw.get("mujoco", {}))
     mujoco.update(contact_raw.get("mujoco", {}) if contact != "default" else {})
     return Parameters(
