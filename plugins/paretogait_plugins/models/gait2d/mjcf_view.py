@@ -95,11 +95,13 @@ def calibrated_solref(params: Parameters, xml: str) -> dict[str, tuple[float, fl
     """
     import mujoco
 
+    from paretogait.errors import InputError
+
     mj = params.mujoco
     dmax = float(mj["solimp"][1])
     stiffness, damping = float(mj["stiffness"]), float(mj["damping"])
     if not (stiffness > 0.0 and damping >= 0.0):
-        raise ValueError("gait2d [mujoco] stiffness must be > 0 and damping >= 0")
+        raise InputError(f"gait2d MuJoCo contact: stiffness must be > 0 and damping >= 0; got {stiffness}, {damping}")
     mu = float(mj.get("friction", 0.8))
     m = mujoco.MjModel.from_xml_string(xml)
     out: dict[str, tuple[float, float]] = {}
