@@ -104,6 +104,12 @@ class Gait2D(GaitModel):
       ``muscle_states``, named ``FTtilde_<muscle>``), its rate a collocation
       control and the Hill equilibrium an implicit residual; kT from
       ``[tendons]`` (35, triceps surae 17.5 as PredSim's gait1018; README).
+    * ``contact``: the foot-ground contact: ``"default"`` (the ``[contact]``
+      table: 2D_gait.osim's two spheres per foot, twice its stiffness; the
+      model as before, bit for bit) or a table ``[contact_models.<name>]`` of
+      the parameter file, e.g. ``"falisse2019"`` (the six spheres of Falisse
+      et al. 2019, their contact law, and MuJoCo contact parameters calibrated
+      to it; sources in the README, "Contact models").
     * ``name_prefix``: a prefix put before every coordinate, body, contact
       sphere, muscle and torque-actuator name (``""``: the parameter file's
       names).  The physics is unchanged; the contract tests use it to show
@@ -137,6 +143,7 @@ class Gait2D(GaitModel):
         name_prefix: str = "",
         toes: bool = False,
         tendons: Literal["rigid", "compliant"] = "rigid",
+        contact: str = "default",
     ) -> None:
         self.body_mass = body_mass
         self.height = height
@@ -144,6 +151,7 @@ class Gait2D(GaitModel):
         self.name_prefix = name_prefix
         self.toes = toes
         self.tendons = tendons
+        self.contact = contact
 
     # ------------------------------------------------------------ parameters
     def parameter_path(self) -> Path:
@@ -154,7 +162,7 @@ class Gait2D(GaitModel):
         if getattr(self, "params_", None) is None:
             self.params_ = load_parameters(
                 self.parameter_path(), body_mass=self.body_mass, height=self.height, prefix=self.name_prefix,
-                toes=self.toes, tendons=self.tendons,
+                toes=self.toes, tendons=self.tendons, contact=self.contact,
             )
         return self.params_
 
