@@ -106,8 +106,18 @@ class StudySection(_Strict):
     name: str = "study"
     description: str = ""
     seed: int = Field(default=0, ge=0)
-    #: Warm-start every search solve from the nearest evaluated weights (false: cold solves).
-    warm_start: bool = True
+    #: Where every search solve starts: ``true`` / ``"nearest"``: the stored solution of the
+    #: completed evaluation with the nearest weights; ``"start"``: the solution of the
+    #: study's first search evaluation (the search's start point), the same for every solve;
+    #: ``false`` / ``"none"``: cold, from the solver's own initial guess.
+    warm_start: bool | Literal["nearest", "start", "none"] = True
+
+    @property
+    def warm_start_mode(self) -> str:
+        """``warm_start`` as one of ``"nearest"``, ``"start"``, ``"none"``."""
+        if isinstance(self.warm_start, bool):
+            return "nearest" if self.warm_start else "none"
+        return self.warm_start
 
 
 class ReferenceSection(_Strict):

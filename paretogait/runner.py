@@ -20,7 +20,9 @@ Order of a run:
    submitted when a worker is free), store each result as soon as it
    arrives, ``tell`` the batch.  Each new solve is warm-started from the
    stored evaluation with the nearest weights at the time it is submitted,
-   so later points of a batch start from earlier ones.  A resumed study replays the search
+   so later points of a batch start from earlier ones (``[study] warm_start
+   = "start"``: from the first search evaluation, the same for every solve;
+   ``false``: cold).  A resumed study replays the search
    from its seed: every stored evaluation is answered from the file.
 
 A failed evaluation is stored as ``FAIL`` with its reason; the search is
@@ -526,13 +528,19 @@ class Study:
                     # At most one task per worker in flight: each task is submitted when
                     # a worker is free, warm-started from the nearest evaluation stored
                     # by then (later points of a batch start from earlier ones).
+                    # With warm_start = "start" every solve starts from the study's first
+                    # search evaluation, so the others wait until it is stored.
                     queue = list(todo.items())
                     pending: dict[Future, tuple[tuple[Any, ...], np.ndarray, int, int]] = {}
+                    mode = spec.study.warm_start_mode
                     while queue or pending:
                         while queue and len(pending) < max(int(n_workers or 1), 1):
+                            if mode == "start" and pending and not self._has_search(done):
+                                break
                             k, w = queue.pop(0)
                             seed = weight_seed(spec.study.seed, w)
-                            warm = self._nearest(done, w) if spec.study.warm_start else None
+                            warm = (self._nearest(done, w) if mode == "nearest" else
+                                    self._first(done) if mode == "start" else None)
                             task = Task(b.solver, b.problem, w, seed, "search", warm, True,
                                         b.metrics, b.reference, b.metric_labels)
                             pending[executor.submit(run_task, task)] = (k, w, next_id, seed)
@@ -578,6 +586,30 @@ class Study:
                                      status="worker_error")
             return Evaluation(eval_id, w, res, np.full(len(self.built.metrics), np.nan), role,
                               "", seed)
+
+    @staticmethod
+    def _has_search(done: dict[tuple[Any, ...], Evaluation]) -> bool:
+        return any(ev.role == "search" for ev in done.values())
+
+    def _first(self, done: dict[tuple[Any, ...], Evaluation]) -> SolveResult | None:
+        """The solution of the study's first search evaluation (``warm_start = "start"``).
+
+        Every solve after it starts from this one solution, so that what a solve
+        converges to depends on ``w`` (and the start point) alone, not on the
+        search's path; ``None`` (a cold solve) while there is none or it failed.
+        """
+        first = min((ev for ev in done.values() if ev.role == "search"),
+                    key=lambda ev: ev.eval_id, default=None)
+        if first is None or first.state != "COMPLETE":
+            return None
+        store = getattr(self, "_store", None)
+        solution = first.result.solution or (store.read_solution(first.eval_id)
+                                             if store is not None else {})
+        if not solution:
+            return None
+        r = first.result
+        return SolveResult(state=r.state, F=r.F, status=r.status, solution=solution,
+                           F_norm=r.F_norm)
 
     def _nearest(self, done: dict[tuple[Any, ...], Evaluation], w: np.ndarray) -> SolveResult | None:
         """The solution of the completed search evaluation with the nearest weights.

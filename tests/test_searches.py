@@ -107,6 +107,30 @@ def test_cmaes_stops_on_tol_x_near_the_minimum() -> None:
     assert np.abs(asked[-6:].mean(axis=0) - target).sum() < 0.05
 
 
+
+def test_cmaes_asks_its_start_point_first_and_keeps_logits_in_bounds() -> None:
+    s = _search("cmaes", popsize=4, max_evaluations=41, initial_weights=[0.4, 0.3, 0.2, 0.1],
+                ask_start=True, logit_bound=1.0, tol_fun=0.0, tol_x=0.0)
+    told = []
+    asked = _drive(s, lambda w: told.append(w.copy()) or [float(np.abs(w - 0.01).sum())], n_obj=4)
+    np.testing.assert_allclose(asked[0], [0.4, 0.3, 0.2, 0.1])
+    assert s.start_f_ == pytest.approx(np.abs(np.array([0.4, 0.3, 0.2, 0.1]) - 0.01).sum())
+    # the start point and ten generations of four: 41 asked, the budget
+    assert len(asked) == 41 and s.stop_reason_ == "budget"
+    # the minimum (a vertex) lies outside the bounds: every logit stays in [-1, 1],
+    # so no weight is below exp(-2) times another
+    z = np.log(asked)
+    z -= z.mean(axis=1, keepdims=True)
+    spread = z.max(axis=1) - z.min(axis=1)
+    assert spread.max() <= 2.0 + 1e-9 and spread.max() > 1.5
+
+
+def test_cmaes_start_point_outside_the_logit_bound_is_an_input_error() -> None:
+    s = _search("cmaes", initial_weights=[0.97, 0.01, 0.01, 0.01], logit_bound=1.0)
+    with pytest.raises(InputError, match="outside logit_bound"):
+        s.start(4, 0)
+
+
 # ------------------------------------------------------------------- NSGA-II
 def test_nsga2_front_and_failed_evaluations_as_infeasible() -> None:
     s = _search("nsga2", pop_size=8, max_evaluations=80)
@@ -315,3 +339,41 @@ def test_every_search_warm_starts_from_the_nearest_completed_weights(
             nearest = min(completed, key=lambda c: float(np.linalg.norm(c[1] - w)))[0]
             np.testing.assert_array_equal(warm.solution["x"], store.read_solution(nearest)["x"])
     assert n_warm >= len(search_tasks) // 3
+
+
+@pytest.mark.parametrize(
+    "search",
+    ['name = "pattern_search"\nmax_evaluations = 20',
+     'name = "cmaes"\npopsize = 4\nmax_evaluations = 13\nask_start = true'],
+)
+def test_warm_start_start_starts_every_solve_from_the_first_evaluation(
+    search: str, tmp_path: Path, monkeypatch
+) -> None:
+
+    text = _toy_study(tmp_path, search, executor="process").read_text()
+    text = text.replace("[study]\n", "[study]\nwarm_start = \"start\"\n", 1)
+    (tmp_path / "study.toml").write_text(text)
+    study = Study.from_file(tmp_path / "study.toml", out=tmp_path / "s.h5")
+    seen = []
+    real_first = study._first
+
+    def first_spy(done):
+        res = real_first(done)
+        seen.append(None if res is None else np.asarray(res.solution["x"]).copy())
+        return res
+
+    monkeypatch.setattr(study, "_first", first_spy)
+    monkeypatch.setattr(study, "_nearest", lambda done, w: pytest.fail("nearest asked"))
+    study.run(progress=False)
+    st = open_study(tmp_path / "s.h5")
+    rows = st.rows("search")
+    first = int(min(st.columns["eval_id"][rows]))
+    with StudyStore.open(tmp_path / "s.h5", "r") as store:
+        x_first = store.read_solution(first)["x"]
+    # the first solve is cold (submitted alone, before anything was stored);
+    # every later one starts from the first evaluation's solution
+    assert seen[0] is None and len(seen) == len(rows) >= 12
+    for x in seen[1:]:
+        np.testing.assert_array_equal(x, x_first)
+    np.testing.assert_allclose(st.columns["w"][rows][np.argmin(st.columns["eval_id"][rows])],
+                               1 / 3)

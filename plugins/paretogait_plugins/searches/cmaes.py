@@ -15,7 +15,16 @@ The search starts at ``z0 = log(w0)`` (``w0 = initial_weights``, equal
 weights when empty; entries must be > 0) with step size ``sigma0`` in logit
 units (``sigma0 = 0.5`` moves a weight by a factor of about 1.6).
 
-Each generation's ``popsize`` candidates are asked as one batch.  Stop
+Each generation's ``popsize`` candidates are asked as one batch.  With
+``ask_start = true`` the first batch holds the start point ``w0`` as well
+(ahead of the first generation; it is evaluated and counted against the
+budget, but not told to ``cma``): a study with ``[study] warm_start =
+"start"`` then starts every solve from the solution at ``w0``, the same start
+point as ``pattern_search``'s.  ``logit_bound = b`` keeps every logit in
+``[-b, b]`` (``cma``'s own ``bounds`` handling), so no weight falls below
+``exp(-2 b)`` times another: without it a generation that happens to be
+told good values far out can walk the logits off towards a vertex where the
+deviation is flat.  Stop
 reasons (``stop_reason_``): ``"budget"`` (the next generation would exceed
 ``max_evaluations``), and the ``cma`` criteria ``"tolfun"`` (the range of
 recent best fitness values below ``tol_fun``), ``"tolx"`` (every step below
@@ -62,6 +71,10 @@ class CmaEs(Search):
     ----------
     initial_weights:
         Start weights ``w0`` (every entry > 0); empty for equal weights.
+    ask_start:
+        Ask ``w0`` itself in the first batch (default false).
+    logit_bound:
+        Bound ``b`` of every logit, ``-b <= z_i <= b`` (default: none).
     sigma0:
         Initial step size in logit units (default 0.5).
     popsize:
@@ -81,8 +94,12 @@ class CmaEs(Search):
                  popsize: Annotated[int, Field(ge=2)] = 6,
                  max_evaluations: Annotated[int, Field(ge=1)] = 120,
                  tol_fun: Annotated[float, Field(ge=0)] = 1e-3,
-                 tol_x: Annotated[float, Field(ge=0)] = 1e-3) -> None:
+                 tol_x: Annotated[float, Field(ge=0)] = 1e-3,
+                 ask_start: bool = False,
+                 logit_bound: Annotated[float, Field(gt=0)] | None = None) -> None:
         self.initial_weights = initial_weights
+        self.ask_start = ask_start
+        self.logit_bound = logit_bound
         self.sigma0 = sigma0
         self.popsize = popsize
         self.max_evaluations = max_evaluations
@@ -114,10 +131,21 @@ class CmaEs(Search):
                 )
         z0 = np.log(w0)
         z0 -= z0.mean()
+        bounds = [None, None]
+        if self.logit_bound is not None:
+            b = float(self.logit_bound)
+            if np.any(np.abs(z0) > b):
+                raise InputError(
+                    f"search.initial_weights {w0.tolist()} lie outside logit_bound = {b} "
+                    f"(centred logits {np.round(z0, 3).tolist()})"
+                )
+            bounds = [-b, b]
+        self.w0_ = softmax(z0)[0]
         saved = np.random.get_state()
         try:
             self.es_ = cma.CMAEvolutionStrategy(z0, float(self.sigma0), {
                 "popsize": int(self.popsize),
+                "bounds": bounds,
                 "seed": int(seed) + 1,  # cma treats seed 0 as "from the clock"
                 "verbose": -9,
                 "tolfun": float(self.tol_fun),
@@ -130,6 +158,8 @@ class CmaEs(Search):
             np.random.set_state(saved)
         self.Z_: np.ndarray | None = None
         self.asked_count_ = 0
+        self.start_pending_ = bool(self.ask_start)
+        self.with_start_ = False
 
     def _swap(self) -> Any:
         saved = np.random.get_state()
@@ -143,7 +173,8 @@ class CmaEs(Search):
     def _ask(self) -> np.ndarray:
         if self.stop_reason_:
             return np.zeros((0, self.n_obj_))
-        if self.asked_count_ + self.popsize > self.max_evaluations:
+        extra = 1 if self.start_pending_ else 0
+        if self.asked_count_ + self.popsize + extra > self.max_evaluations:
             self.stop_reason_ = "budget"
             return np.zeros((0, self.n_obj_))
         stop = {k: v for k, v in self.es_.stop().items() if k != "maxfevals"}
@@ -156,14 +187,24 @@ class CmaEs(Search):
         finally:
             self._restore(saved)
         self.Z_ = Z
-        self.asked_count_ += len(Z)
-        return softmax(Z)
+        W = softmax(Z)
+        self.with_start_ = self.start_pending_
+        if self.start_pending_:
+            self.start_pending_ = False
+            W = np.vstack([self.w0_, W])
+        self.asked_count_ += len(W)
+        return W
 
     def _tell(self, W: np.ndarray, fitness: np.ndarray, failed: np.ndarray) -> None:
         assert self.Z_ is not None
+        f = fitness[:, 0]
+        if self.with_start_:
+            self.start_f_ = float(f[0])
+            f = f[1:]
+            self.with_start_ = False
         saved = self._swap()
         try:
-            self.es_.tell(list(self.Z_), fitness[:, 0].tolist())
+            self.es_.tell(list(self.Z_), f.tolist())
         finally:
             self._restore(saved)
         self.Z_ = None
