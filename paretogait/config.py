@@ -111,6 +111,15 @@ class StudySection(_Strict):
     #: study's first search evaluation (the search's start point), the same for every solve;
     #: ``false`` / ``"none"``: cold, from the solver's own initial guess.
     warm_start: bool | Literal["nearest", "start", "none"] = True
+    #: ``warm_start = "start"``: take the start solution from this earlier study file of the
+    #: same lower-level problem (its first search evaluation) instead of solving one.
+    warm_start_from: str | None = None
+
+    @model_validator(mode="after")
+    def _warm_from(self) -> StudySection:
+        if self.warm_start_from is not None and self.warm_start != "start":
+            raise ValueError("'warm_start_from' is only allowed with warm_start = 'start'")
+        return self
 
     @property
     def warm_start_mode(self) -> str:

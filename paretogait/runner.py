@@ -513,6 +513,8 @@ class Study:
                     store.write_normalization(b.problem.normalization, kind=spec.normalization.kind)
 
                 # ------------------------------------------------ the search
+                if spec.study.warm_start_from:
+                    self._start_from_file()  # a bad file is an error before any search solve
                 b.search.start(b.n_obj, spec.study.seed,
                                fit_labels=_fit_labels(b.metric_labels, b.objectives))
                 while True:
@@ -535,7 +537,8 @@ class Study:
                     mode = spec.study.warm_start_mode
                     while queue or pending:
                         while queue and len(pending) < max(int(n_workers or 1), 1):
-                            if mode == "start" and pending and not self._has_search(done):
+                            if (mode == "start" and pending and not spec.study.warm_start_from
+                                    and not self._has_search(done)):
                                 break
                             k, w = queue.pop(0)
                             seed = weight_seed(spec.study.seed, w)
@@ -598,6 +601,8 @@ class Study:
         converges to depends on ``w`` (and the start point) alone, not on the
         search's path; ``None`` (a cold solve) while there is none or it failed.
         """
+        if self.spec.study.warm_start_from:
+            return self._start_from_file()
         first = min((ev for ev in done.values() if ev.role == "search"),
                     key=lambda ev: ev.eval_id, default=None)
         if first is None or first.state != "COMPLETE":
@@ -610,6 +615,34 @@ class Study:
         r = first.result
         return SolveResult(state=r.state, F=r.F, status=r.status, solution=solution,
                            F_norm=r.F_norm)
+
+    def _start_from_file(self) -> SolveResult:
+        """The first search evaluation of ``[study] warm_start_from`` (read once)."""
+        cached = getattr(self, "_start_result", None)
+        if cached is not None:
+            return cached
+        path = self.spec.resolve(str(self.spec.study.warm_start_from))
+        what = f"study.warm_start_from: {path}"
+        try:
+            with StudyStore.open(path, "r") as store:
+                theirs = str(store.attrs.get("anchor_token", ""))
+                cols = store.read_columns(["eval_id", "role", "state"])
+                rows = [i for i in range(len(cols["eval_id"])) if cols["role"][i] == "search"]
+                if not rows:
+                    raise ConfigError(f"{what} holds no search evaluation")
+                row = min(rows, key=lambda i: int(cols["eval_id"][i]))
+                eval_id = int(cols["eval_id"][row])
+                solution = store.read_solution(eval_id)
+        except StoreError as exc:
+            raise ConfigError(f"study.warm_start_from: {exc}") from None
+        if theirs != self.built.anchor_token:
+            raise ConfigError(f"{what} is a study of another lower-level problem (anchor token "
+                              f"{theirs or 'missing'}, this study's {self.built.anchor_token})")
+        if cols["state"][row] != "COMPLETE" or not solution:
+            raise ConfigError(f"{what}: its first search evaluation ({eval_id}) "
+                              f"stored no completed solution")
+        self._start_result = SolveResult(state="COMPLETE", F=np.zeros(0), solution=solution)
+        return self._start_result
 
     def _nearest(self, done: dict[tuple[Any, ...], Evaluation], w: np.ndarray) -> SolveResult | None:
         """The solution of the completed search evaluation with the nearest weights.

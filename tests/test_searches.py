@@ -377,3 +377,20 @@ def test_warm_start_start_starts_every_solve_from_the_first_evaluation(
         np.testing.assert_array_equal(x, x_first)
     np.testing.assert_allclose(st.columns["w"][rows][np.argmin(st.columns["eval_id"][rows])],
                                1 / 3)
+
+
+def test_pattern_search_min_decrease_ignores_noise_sized_gains() -> None:
+    # a deviation flat up to 1e-5 (solver noise): simple decrease follows the noise and
+    # grows the mesh; with min_decrease = 1e-4 no poll succeeds and the mesh shrinks
+    def f(w):
+        return [1e-5 * (1.0 - w[0])]
+
+    simple = _search("pattern_search", initial_weights=[0.25] * 4, function_tol=0.0,
+                     max_evaluations=60)
+    _drive(simple, f, n_obj=4)
+    assert simple.x_[0] == pytest.approx(1.0)  # followed the 1e-5 slope to the vertex
+    strict = _search("pattern_search", initial_weights=[0.25] * 4, function_tol=0.0,
+                     min_decrease=1e-4, max_evaluations=60)
+    _drive(strict, f, n_obj=4)
+    np.testing.assert_allclose(strict.x_, 0.25)
+    assert strict.stop_reason_ == "mesh_size"

@@ -1,7 +1,7 @@
 """Twin experiments at full size: does a search recover the hidden weights? (run on demand)
 
     python tests/benchmarks/bench_twin.py STUDY.toml --w-star 0.2 0.3 0.5 [--out S.h5]
-        [--active 0 1 2] [--resume]
+        [--inactive 0 1] [--resume]
 
 Runs a twin study (``studies/twin_walking*.toml``: a reference the project
 predicted itself at hidden weights ``w*``) through ``Study.run`` and prints
@@ -10,13 +10,13 @@ reason, the best evaluation (``StoredStudy.best()``: its weights and
 deviation ``dev``), and how far it is from ``w*``:
 
 * ``L1``: ``sum |w - w*|``, the issue's figure (target <= 0.1);
-* with ``--active I J ...`` (the objectives that are active terms of the
-  weighted Chebyshev max at ``w*``; the others are never active, so their
-  weights do not change the walk): every ``w`` whose active weights are
-  proportional to ``w*``'s predicts the same walk as ``w*``.  Printed: the
-  active weights' ratios of the best against ``w*``'s, and ``L1 to the flat
-  set``, the L1 distance from the best to the nearest such ``w`` (a linear
-  programme), the error in what the data can identify.
+* with ``--inactive I J ...`` (objectives that are never an active term of
+  the weighted Chebyshev max, so that weight moved among them does not
+  change the walk; seed 000's soft-max and arm activations): ``L1 to the
+  flat set``, the L1 distance from the best to the nearest ``w`` that
+  predicts ``w*``'s walk for that reason (``w*``'s other weights, the same
+  sum over ``inactive``), the error in what the data can identify; and the
+  ratio ``w_i / (w_i + w_j)`` of the first two other objectives.
 
 The study's own file is kept (``--out``), so ``paretogait study show`` can
 list every evaluation afterwards.
@@ -42,38 +42,18 @@ sys.path.insert(0, str(ROOT / "tests" / "benchmarks"))
 from bench_hierarchical import _machine
 
 
-def l1_to_flat_set(w: np.ndarray, w_star: np.ndarray, active: list[int]) -> float:
-    """``min |w - v|_1`` over simplex points ``v`` whose ``active`` weights are ``t w*_active``.
+def l1_to_flat_set(w: np.ndarray, w_star: np.ndarray, inactive: list[int]) -> float:
+    """``min |w - v|_1`` over simplex points ``v`` that agree with ``w*`` but in ``inactive``.
 
-    Variables ``v`` (n), ``t`` and ``e`` (n, ``e >= |w - v|``); minimise ``sum e``
-    subject to ``sum v = 1``, ``v >= 0``, ``v_active = t w*_active``, ``t >= 0``.
+    The weights of objectives that are never an active term of the weighted
+    Chebyshev max can be traded among themselves without changing the walk:
+    every ``v`` with ``v_k = w*_k`` outside ``inactive`` (and so the same sum
+    over ``inactive``) predicts ``w*``'s walk.  The nearest such ``v`` matches
+    ``w`` inside ``inactive`` as far as their sum allows.
     """
-    from scipy.optimize import linprog
-
-    n = len(w)
-    nv = 2 * n + 1  # v, t, e
-    c = np.concatenate([np.zeros(n + 1), np.ones(n)])
-    A_ub, b_ub = [], []
-    for i in range(n):
-        row = np.zeros(nv)
-        row[i], row[n + 1 + i] = 1.0, -1.0  # v_i - e_i <= w_i
-        A_ub.append(row)
-        b_ub.append(w[i])
-        row = np.zeros(nv)
-        row[i], row[n + 1 + i] = -1.0, -1.0  # -v_i - e_i <= -w_i
-        A_ub.append(row)
-        b_ub.append(-w[i])
-    A_eq, b_eq = [np.concatenate([np.ones(n), np.zeros(n + 1)])], [1.0]
-    for i in active:
-        row = np.zeros(nv)
-        row[i], row[n] = 1.0, -w_star[i]
-        A_eq.append(row)
-        b_eq.append(0.0)
-    res = linprog(c, A_ub=np.array(A_ub), b_ub=b_ub, A_eq=np.array(A_eq), b_eq=b_eq,
-                  bounds=[(0, None)] * nv, method="highs")
-    if not res.success:
-        raise RuntimeError(res.message)
-    return float(res.fun)
+    active = [k for k in range(len(w)) if k not in inactive]
+    return float(np.abs(w[active] - w_star[active]).sum()
+                 + abs(w[inactive].sum() - w_star[inactive].sum()))
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -82,7 +62,7 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("study", type=Path)
     ap.add_argument("--w-star", type=float, nargs="+", required=True)
-    ap.add_argument("--active", type=int, nargs="*", default=None)
+    ap.add_argument("--inactive", type=int, nargs="*", default=None)
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--resume", action="store_true")
     args = ap.parse_args(argv)
@@ -117,14 +97,13 @@ def main(argv: list[str] | None = None) -> None:
     if at:
         print(f"dev at w* itself (asked by the search): "
               f"{float(np.sum(cols['deviations'][search[at[0]]])):.4f}")
-    if args.active:
-        a = list(args.active)
-        ratio = w[a] / w[a].sum()
-        ratio_star = w_star[a] / w_star[a].sum()
-        print(f"active weights {a}, normalised: best {np.round(ratio, 4).tolist()}, "
-              f"w* {np.round(ratio_star, 4).tolist()} (L1 {np.abs(ratio - ratio_star).sum():.4f})")
-        print(f"L1 distance of the best to the flat set (every w predicting w*'s walk): "
-              f"{l1_to_flat_set(w, w_star, a):.4f}")
+    if args.inactive:
+        inactive = list(args.inactive)
+        print(f"L1 distance of the best to the flat set (w*'s weights but in {inactive}, "
+              f"the same sum there): {l1_to_flat_set(w, w_star, inactive):.4f}")
+        i, j = [k for k in range(len(w)) if k not in inactive][:2]
+        print(f"w{i + 1} / (w{i + 1} + w{j + 1}): best {w[i] / (w[i] + w[j]):.4f}, "
+              f"w* {w_star[i] / (w_star[i] + w_star[j]):.4f}")
     print(f"machine: {_machine()}")
 
 

@@ -12,9 +12,13 @@ the same algorithm, written for the simplex:
   that no weight becomes negative; a direction with ``x_j = 0`` is skipped) is
   asked **as one batch**, so the study's workers solve the poll in parallel.
   The first batch holds the start point as well.
-* **Success**: the best poll point improves on the incumbent (simple
-  decrease): it becomes the incumbent and the mesh grows by ``expansion``
-  (at most ``max_mesh``).  **Failure**: the mesh shrinks by ``contraction``.
+* **Success**: the best poll point improves on the incumbent by more than
+  ``min_decrease`` (default 0: simple decrease, as MATLAB's): it becomes the
+  incumbent and the mesh grows by ``expansion`` (at most ``max_mesh``).
+  **Failure**: the mesh shrinks by ``contraction``.  A ``min_decrease > 0``
+  (a sufficient-decrease rule) keeps a deviation that is flat in some
+  directions, up to the lower level's solver noise, from counting those
+  noise-sized gains as successes and growing the mesh on them.
 * **Stop** (``stop_reason_``): ``"mesh_size"`` when the mesh falls below
   ``mesh_tol``; ``"function_tol"`` when a successful poll improves the
   incumbent by less than ``function_tol``; ``"budget"`` when
@@ -77,6 +81,8 @@ class PatternSearch(Search):
     function_tol:
         Stop when a successful poll improves the fitness by less than this
         (default 1e-3, absolute, in deviation units).
+    min_decrease:
+        A poll succeeds only when it improves by more than this (default 0).
     max_evaluations:
         The budget: at most this many weight vectors are asked (default 100).
     """
@@ -90,6 +96,7 @@ class PatternSearch(Search):
                  max_mesh: Annotated[float, Field(gt=0)] = 0.5,
                  mesh_tol: Annotated[float, Field(gt=0)] = 0.01,
                  function_tol: Annotated[float, Field(ge=0)] = 1e-3,
+                 min_decrease: Annotated[float, Field(ge=0)] = 0.0,
                  max_evaluations: Annotated[int, Field(ge=1)] = 100) -> None:
         self.initial_weights = initial_weights
         self.initial_mesh = initial_mesh
@@ -98,6 +105,7 @@ class PatternSearch(Search):
         self.max_mesh = max_mesh
         self.mesh_tol = mesh_tol
         self.function_tol = function_tol
+        self.min_decrease = min_decrease
         self.max_evaluations = max_evaluations
 
     @classmethod
@@ -200,7 +208,7 @@ class PatternSearch(Search):
             self.mesh_ *= self.contraction
             return
         f_best, k_best = min(values)
-        if f_best < self.f_:
+        if f_best < self.f_ - self.min_decrease:
             gain = self.f_ - f_best
             self.x_ = self.poll_[k_best].copy()
             self.f_ = f_best
