@@ -459,6 +459,8 @@ class Study:
         t0 = time.perf_counter()
         b = self.built
         spec = self.spec
+        if spec.study.warm_start_from:
+            self._start_from_file()  # a bad file is an error before anything is solved
         store = self._open_store()
         try:
             cols = store.read_columns()
@@ -513,8 +515,6 @@ class Study:
                     store.write_normalization(b.problem.normalization, kind=spec.normalization.kind)
 
                 # ------------------------------------------------ the search
-                if spec.study.warm_start_from:
-                    self._start_from_file()  # a bad file is an error before any search solve
                 b.search.start(b.n_obj, spec.study.seed,
                                fit_labels=_fit_labels(b.metric_labels, b.objectives))
                 while True:

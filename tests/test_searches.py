@@ -394,3 +394,58 @@ def test_pattern_search_min_decrease_ignores_noise_sized_gains() -> None:
     _drive(strict, f, n_obj=4)
     np.testing.assert_allclose(strict.x_, 0.25)
     assert strict.stop_reason_ == "mesh_size"
+
+
+def test_warm_start_from_reads_the_start_solution_of_another_study(tmp_path: Path,
+                                                                  monkeypatch) -> None:
+    # a source study of the same problem: its first search evaluation is the start
+    src = _toy_study(tmp_path, 'name = "fixed"\nweights = [[0.5, 0.25, 0.25]]')
+    src.write_text(src.read_text().replace("[study]\n", '[study]\nwarm_start = "start"\n', 1))
+    Study.from_file(src, out=tmp_path / "src.h5").run(progress=False)
+    st = open_study(tmp_path / "src.h5")
+    first = int(min(st.columns["eval_id"][st.rows("search")]))
+    with StudyStore.open(tmp_path / "src.h5", "r") as store:
+        x_src = store.read_solution(first)["x"]
+    text = src.read_text().replace(
+        'warm_start = "start"\n', f'warm_start = "start"\nwarm_start_from = "{tmp_path}/src.h5"\n')
+    text = text.replace("weights = [[0.5, 0.25, 0.25]]", "weights = [[0.2, 0.3, 0.5], [0.6, 0.3, 0.1]]")
+    (tmp_path / "twin.toml").write_text(text)
+    from paretogait import runner
+
+    seen = []
+    real = runner.run_task
+
+    def spy(task):
+        seen.append(task.warm_start)
+        return real(task)
+
+    monkeypatch.setattr(runner, "run_task", spy)
+    Study.from_file(tmp_path / "twin.toml", out=tmp_path / "twin.h5").run(progress=False)
+    assert len(seen) == 2  # no anchor solve in the toy's fixed study: both search solves
+    for warm in seen:
+        np.testing.assert_array_equal(warm.solution["x"], x_src)
+
+
+@pytest.mark.parametrize(
+    ("study_lines", "message"),
+    [
+        ('warm_start_from = "nowhere.h5"', "'warm_start_from' is only allowed with warm_start = 'start'"),
+        ('warm_start = "start"\nwarm_start_from = "nowhere.h5"', "study file not found"),
+        ('warm_start = "sometimes"', "warm_start"),
+    ],
+)
+def test_bad_warm_start_settings_are_one_line_errors_exit_2(study_lines: str, message: str,
+                                                            tmp_path: Path) -> None:
+    text = QUICKSTART.replace('"{data}', f'"{ROOT}/data').replace(
+        "[study]\n", f"[study]\n{study_lines}\n", 1)
+    study = tmp_path / "bad.toml"
+    study.write_text(text, encoding="utf-8")
+    out = tmp_path / "bad.h5"
+    proc = subprocess.run([sys.executable, "-m", "paretogait", "study", "run", str(study),
+                           "--out", str(out)], capture_output=True, text=True, timeout=120,
+                          check=False)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), proc.stderr
+    assert message in lines[0]
+    assert not out.exists()

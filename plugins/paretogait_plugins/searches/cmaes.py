@@ -108,7 +108,7 @@ class CmaEs(Search):
 
     @classmethod
     def example_params(cls) -> dict[str, Any]:
-        return {"popsize": 4, "max_evaluations": 40}
+        return {"popsize": 4, "max_evaluations": 40, "ask_start": True, "logit_bound": 2.0}
 
     @property
     def budget_(self) -> int:
