@@ -147,7 +147,7 @@ def test_literal_field_lists_allowed_values(extra: str, expected: str) -> None:
         ('[executor]\nkindd = "serial"\n', "executor.kindd", " (did you mean 'kind'?)",
          "kind, workers, address, connect_timeout"),
         ('[study]\nnmae = "x"\n', "study.nmae", " (did you mean 'name'?)",
-         "name, description, seed, warm_start"),
+         "name, description, seed, warm_start, warm_start_from"),
         ('[storage]\ntrajectory = true\n', "storage.trajectory", " (did you mean 'trajectories'?)",
          "path, trajectories"),
         ('[normalization]\nutopian = [0.0]\n', "normalization.utopian", " (did you mean 'utopia'?)",
