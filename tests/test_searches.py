@@ -449,3 +449,22 @@ def test_bad_warm_start_settings_are_one_line_errors_exit_2(study_lines: str, me
     assert len(lines) == 1 and lines[0].startswith("error: "), proc.stderr
     assert message in lines[0]
     assert not out.exists()
+
+
+def test_warm_start_from_a_study_of_another_problem_is_a_one_line_error(tmp_path: Path) -> None:
+    src = _toy_study(tmp_path, 'name = "fixed"\nweights = [[0.5, 0.25, 0.25]]')
+    src.write_text(src.read_text().replace("[study]\n", '[study]\nwarm_start = "start"\n', 1))
+    Study.from_file(src, out=tmp_path / "src.h5").run(progress=False)
+    # the same study with another solver setting: another lower-level problem
+    text = src.read_text().replace(
+        'warm_start = "start"\n', f'warm_start = "start"\nwarm_start_from = "{tmp_path}/src.h5"\n')
+    text = text.replace('name = "toy_analytic"\n', 'name = "toy_analytic"\ntol = 1e-9\n')
+    (tmp_path / "other.toml").write_text(text)
+    out = tmp_path / "other.h5"
+    proc = subprocess.run([sys.executable, "-m", "paretogait", "study", "run",
+                           str(tmp_path / "other.toml"), "--out", str(out)],
+                          capture_output=True, text=True, timeout=120, check=False)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "is a study of another lower-level problem" in lines[0], lines
+    assert not out.exists()
