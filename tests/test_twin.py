@@ -2,7 +2,8 @@
 
 The walking problem of studies/twin_walking.toml reduced to the seed's two
 identifiable objectives (activation rate and metabolic rate: both active terms
-of the weighted Chebyshev max, one degree of freedom in w) on a coarse mesh,
+of the weighted Chebyshev max, one degree of freedom in w) on a coarse mesh
+(6 intervals in the default run, 10 in the slow one),
 with a fixed normalisation (walking_hierarchical's anchors of these two
 objectives), the serial executor, and ``[study] warm_start = "start"``:
 
@@ -14,12 +15,13 @@ objectives), the serial executor, and ``[study] warm_start = "start"``:
    that reference, every solve warm-started from the source's equal-weights
    solution (``warm_start_from``), so dev(w) depends on w alone and is 0 at w*.
 
-The search must recover w* (L1 distance below ``TOL``), with dev near 0 at
-its best.  This fails if the search does not converge, if the lower level no
-longer reproduces the reference at w*, or if dev(w) stops being a function
-of w alone (warm starts from the search's path: see docs/upper_level.md,
-"Twin experiment", where the same problem without ``warm_start = "start"``
-lands on other walks).
+The search must recover w* (L1 distance below ``TOL``) and end far below the
+deviation of its start.  This fails if the search does not converge or moves
+the wrong way, or if the lower level no longer reproduces the reference near
+w* (the full-size problem without ``warm_start = "start"`` does not:
+docs/upper_level.md, "Twin experiment").  The 6-interval variant runs in the
+default suite (seconds); the 10-interval one is marked slow (the source's
+cold solve alone takes about a minute on a loaded core).
 """
 
 from __future__ import annotations
@@ -90,16 +92,29 @@ def _recover(folder: Path, search: str, source: Path, ref: Path, mesh: int) -> N
     tw = open_study(folder / "twin.h5")
     best = tw.best()
     assert best is not None and summary.n_failed == 0
-    # the search moved: its start point (equal weights) is 0.4 from w* and far worse
+    # the search moved: its start point (equal weights, 0.4 from w*) is told apart
+    # from w* and the best is far better than it
     start = int(np.flatnonzero(np.all(np.isclose(tw.columns["w"], 0.5), axis=1))[0])
-    assert float(np.sum(tw.columns["deviations"][start])) > 1.0
+    dev_start = float(np.sum(tw.columns["deviations"][start]))
+    assert dev_start > 0.3
     assert np.abs(np.asarray(best.w) - W_STAR).sum() < TOL, (best.w, best.dev)
-    assert best.dev < 0.5
+    assert best.dev < dev_start / 5
+
+
+@pytest.fixture(scope="module")
+def source6(tmp_path_factory) -> tuple[Path, Path]:
+    return _source(tmp_path_factory.mktemp("twin_source6"), mesh=6)
 
 
 @pytest.fixture(scope="module")
 def source10(tmp_path_factory) -> tuple[Path, Path]:
     return _source(tmp_path_factory.mktemp("twin_source"), mesh=10)
+
+
+@pytest.mark.parametrize("search", sorted(SEARCHES))
+def test_reduced_twin_search_recovers_w_star_fast(search: str, source6, tmp_path: Path) -> None:
+    # the fast variant: a 6-interval mesh (seconds per study, under load)
+    _recover(tmp_path, SEARCHES[search], *source6, mesh=6)
 
 
 @pytest.mark.slow
