@@ -20,7 +20,9 @@ Order of a run:
    submitted when a worker is free), store each result as soon as it
    arrives, ``tell`` the batch.  Each new solve is warm-started from the
    stored evaluation with the nearest weights at the time it is submitted,
-   so later points of a batch start from earlier ones.  A resumed study replays the search
+   so later points of a batch start from earlier ones (``[study] warm_start
+   = "start"``: from the first search evaluation, the same for every solve;
+   ``false``: cold).  A resumed study replays the search
    from its seed: every stored evaluation is answered from the file.
 
 A failed evaluation is stored as ``FAIL`` with its reason; the search is
@@ -457,6 +459,8 @@ class Study:
         t0 = time.perf_counter()
         b = self.built
         spec = self.spec
+        if spec.study.warm_start_from:
+            self._start_from_file()  # a bad file is an error before anything is solved
         # The executor first: a Dask scheduler that cannot be reached is an error
         # before the study file is created or opened.
         with make_executor(spec.executor) as (executor, n_workers):
@@ -528,13 +532,20 @@ class Study:
                     # At most one task per worker in flight: each task is submitted when
                     # a worker is free, warm-started from the nearest evaluation stored
                     # by then (later points of a batch start from earlier ones).
+                    # With warm_start = "start" every solve starts from the study's first
+                    # search evaluation, so the others wait until it is stored.
                     queue = list(todo.items())
                     pending: dict[Future, tuple[tuple[Any, ...], np.ndarray, int, int]] = {}
+                    mode = spec.study.warm_start_mode
                     while queue or pending:
                         while queue and len(pending) < max(int(n_workers or 1), 1):
+                            if (mode == "start" and pending and not spec.study.warm_start_from
+                                    and not self._has_search(done)):
+                                break
                             k, w = queue.pop(0)
                             seed = weight_seed(spec.study.seed, w)
-                            warm = self._nearest(done, w) if spec.study.warm_start else None
+                            warm = (self._nearest(done, w) if mode == "nearest" else
+                                    self._first(done) if mode == "start" else None)
                             task = Task(b.solver, b.problem, w, seed, "search", warm, True,
                                         b.metrics, b.reference, b.metric_labels)
                             pending[executor.submit(run_task, task)] = (k, w, next_id, seed)
@@ -580,6 +591,60 @@ class Study:
                                      status="worker_error")
             return Evaluation(eval_id, w, res, np.full(len(self.built.metrics), np.nan), role,
                               "", seed)
+
+    @staticmethod
+    def _has_search(done: dict[tuple[Any, ...], Evaluation]) -> bool:
+        return any(ev.role == "search" for ev in done.values())
+
+    def _first(self, done: dict[tuple[Any, ...], Evaluation]) -> SolveResult | None:
+        """The solution of the study's first search evaluation (``warm_start = "start"``).
+
+        Every solve after it starts from this one solution, so that what a solve
+        converges to depends on ``w`` (and the start point) alone, not on the
+        search's path; ``None`` (a cold solve) while there is none or it failed.
+        """
+        if self.spec.study.warm_start_from:
+            return self._start_from_file()
+        first = min((ev for ev in done.values() if ev.role == "search"),
+                    key=lambda ev: ev.eval_id, default=None)
+        if first is None or first.state != "COMPLETE":
+            return None
+        store = getattr(self, "_store", None)
+        solution = first.result.solution or (store.read_solution(first.eval_id)
+                                             if store is not None else {})
+        if not solution:
+            return None
+        r = first.result
+        return SolveResult(state=r.state, F=r.F, status=r.status, solution=solution,
+                           F_norm=r.F_norm)
+
+    def _start_from_file(self) -> SolveResult:
+        """The first search evaluation of ``[study] warm_start_from`` (read once)."""
+        cached = getattr(self, "_start_result", None)
+        if cached is not None:
+            return cached
+        path = self.spec.resolve(str(self.spec.study.warm_start_from))
+        what = f"study.warm_start_from: {path}"
+        try:
+            with StudyStore.open(path, "r") as store:
+                theirs = str(store.attrs.get("anchor_token", ""))
+                cols = store.read_columns(["eval_id", "role", "state"])
+                rows = [i for i in range(len(cols["eval_id"])) if cols["role"][i] == "search"]
+                if not rows:
+                    raise ConfigError(f"{what} holds no search evaluation")
+                row = min(rows, key=lambda i: int(cols["eval_id"][i]))
+                eval_id = int(cols["eval_id"][row])
+                solution = store.read_solution(eval_id)
+        except StoreError as exc:
+            raise ConfigError(f"study.warm_start_from: {exc}") from None
+        if theirs != self.built.anchor_token:
+            raise ConfigError(f"{what} is a study of another lower-level problem (anchor token "
+                              f"{theirs or 'missing'}, this study's {self.built.anchor_token})")
+        if cols["state"][row] != "COMPLETE" or not solution:
+            raise ConfigError(f"{what}: its first search evaluation ({eval_id}) "
+                              f"stored no completed solution")
+        self._start_result = SolveResult(state="COMPLETE", F=np.zeros(0), solution=solution)
+        return self._start_result
 
     def _nearest(self, done: dict[tuple[Any, ...], Evaluation], w: np.ndarray) -> SolveResult | None:
         """The solution of the completed search evaluation with the nearest weights.
