@@ -77,6 +77,15 @@ def drop_figures(name: str, mujoco_lines: dict[str, Any], heights: tuple[float, 
     return compare_drops(model, flat_stance(model), heights)
 
 
+def standing_depth(name: str) -> float:
+    """The CasADi view's rest sinkage of the rigid flat-footed body (62 kg, 1.70 m)."""
+    from paretogait_plugins.models.gait2d import Gait2D
+    from paretogait_plugins.models.gait2d.contact_views import casadi_rest_depth, flat_stance
+
+    model = Gait2D(body_mass=62.0, height=1.70, contact=name)
+    return casadi_rest_depth(model, flat_stance(model))
+
+
 def main() -> int:
     from paretogait_plugins.models.gait2d.model import default_parameter_file
     from paretogait_plugins.models.gait2d.parameters import read_toml
@@ -89,14 +98,25 @@ def main() -> int:
     radius = radii.pop()
     p = {k: float(v) for k, v in spec.items() if not isinstance(v, dict)}
     stiffness, solimp = fit(p, radius)
-    lines: dict[str, Any] = {"solimp": list(solimp), "stiffness": round(stiffness, 1)}
+    lines: dict[str, Any] = {"cone": "elliptic", "impratio": 1.0, "solimp": list(solimp),
+                             "stiffness": round(stiffness, 1)}
 
     def mismatch(damping: float) -> float:
         return float(np.mean([f["rms"] for f in drop_figures(name, {**lines, "damping": damping}, DROPS)]))
 
     best = minimize_scalar(mismatch, bounds=(200.0, 15000.0), method="bounded", options={"xatol": 20.0})
     lines["damping"] = round(float(best.x), 1)
+    # friction: MuJoCo resists slow slip by damping * impratio * imp / (1 - imp) per sphere, the CasADi law by
+    # F_N ((mu_d + 2 (mu_s - mu_d)) / v_t + mu_v); equal at the standing sinkage of the rigid body
+    r_stand = standing_depth(name)
+    i = float(impedance(np.array(r_stand), solimp))
+    slope = float(hertz(np.array(r_stand), p, radius)) * (
+        (p["dynamic_friction"] + 2.0 * (p["static_friction"] - p["dynamic_friction"])) / p["transition_velocity"]
+        + p["viscous_friction"])
+    lines["impratio"] = round(slope / (lines["damping"] * i / (1.0 - i)), 4)
     print(f"[contact_models.{name}.mujoco]")
+    print('cone = "elliptic"')
+    print(f"impratio = {lines['impratio']}  # standing sinkage {1000 * r_stand:.2f} mm")
     print(f"solimp = [{', '.join(repr(v) for v in solimp)}]")
     print(f"stiffness = {lines['stiffness']:.1f}")
     print(f"damping = {lines['damping']:.1f}")

@@ -41,7 +41,7 @@ def test_the_default_contact_is_the_model_as_before() -> None:
     assert a.parameters().spheres == b.parameters().spheres and a.parameters().contact == b.parameters().contact
     assert [s.name for s in a.parameters().spheres] == ["heel_r", "ball_r", "heel_l", "ball_l"]
     assert a.parameters().contact["stiffness"] == 6135552.0
-    assert "priority" not in a.mjcf()  # the MuJoCo contact is MuJoCo's default one
+    assert "priority" not in a.mjcf() and "cone" not in a.mjcf()  # the MuJoCo contact is MuJoCo's default one
     assert 'solref="0.02 1.0"' in a.mjcf()
 
 
@@ -161,7 +161,7 @@ def test_both_views_take_a_drop_alike(fal: Gait2D, stance: np.ndarray) -> None:
     """Damping: the flat-footed body dropped 5, 10, 20 mm (calibrated on these drops; README, "Contact models").
 
     Stated tolerance: RMS difference of the vertical-GRF curves <= 0.45 BW; neither view bounces off
-    (least GRF after the peak > 0.4 BW); MuJoCo's impact peak 65-100 % of the CasADi one (measured: 72-74 %:
+    (least GRF after the peak > 0.4 BW); MuJoCo's impact peak 65-100 % of the CasADi one (measured: 73-77 %:
     MuJoCo's damping does not grow with the force as Hunt-Crossley's does)."""
     from paretogait_plugins.models.gait2d.contact_views import compare_drops
 
@@ -169,6 +169,17 @@ def test_both_views_take_a_drop_alike(fal: Gait2D, stance: np.ndarray) -> None:
         assert fig["rms"] <= 0.45, fig
         assert fig["least_casadi"] > 0.4 and fig["least_mujoco"] > 0.4, fig
         assert 0.65 <= fig["peak_mujoco"] / fig["peak_casadi"] <= 1.0, fig
+
+
+@pytest.mark.parametrize("push", [0.1, 0.2, 0.4])
+def test_both_views_let_the_foot_slip_alike(fal: Gait2D, stance: np.ndarray, push: float) -> None:
+    """Friction: the standing body pushed forward slips at the same speed in both views (within 10 %;
+    measured 0.4-6 %), the MuJoCo elliptic cone's impratio calibrated at the standing sinkage."""
+    from paretogait_plugins.models.gait2d.contact_views import casadi_slip_speed, mujoco_slip_speed
+
+    casadi = casadi_slip_speed(fal, stance, push)
+    assert 0.01 < casadi < 0.2
+    assert mujoco_slip_speed(fal, stance, push) == pytest.approx(casadi, rel=0.10)
 
 
 def test_the_default_mujoco_contact_is_the_stiffer_uncalibrated_one(gait2d) -> None:
@@ -180,7 +191,7 @@ def test_the_default_mujoco_contact_is_the_stiffer_uncalibrated_one(gait2d) -> N
 
 
 def test_calibrated_solref_scales_with_the_body(fal: Gait2D) -> None:
-    """solref = (-k dmax^2, -b dmax), k = stiffness mu^2 (1 + mu^2) w / 2: one physical stiffness for any subject."""
+    """solref = (-k dmax^2, -b dmax), k = stiffness w (elliptic cone): one physical stiffness for any subject."""
     big = Gait2D(body_mass=90.0, height=1.90, contact="falisse2019")
     for model in (fal, big):
         mv = model.mujoco_view()
@@ -188,10 +199,11 @@ def test_calibrated_solref_scales_with_the_body(fal: Gait2D) -> None:
         mj = model.parameters().mujoco
         g = mv.sphere_geoms["s1_r"]
         w = m.body_invweight0[m.geom_bodyid[g], 0]
-        c = 0.8**2 * (1 + 0.8**2) * w / 2
+        c = w
         np.testing.assert_allclose(m.geom_solref[g], [-mj["stiffness"] * c * 0.052083**2, -mj["damping"] * c * 0.052083],
                                    rtol=1e-12)
         assert m.geom_priority[g] == 1
+        assert m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC and m.opt.impratio == pytest.approx(1.2161)
     assert fal.mujoco_view().model.geom_solref[0].tolist() == [0.02, 1.0]  # the floor keeps MuJoCo's default
 
 

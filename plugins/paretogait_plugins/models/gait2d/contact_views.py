@@ -10,7 +10,9 @@ uniform load on all spheres balances it; it moves vertically only (MuJoCo:
 pelvis x and tilt held by their joint ranges, CasADi: the vertical equation).
 
 Forces in N, depths in m; ``load`` is an extra vertical load in body weights
-(applied as a larger gravity, i.e. at the centre of mass).
+(applied as a larger gravity, i.e. at the centre of mass).  Friction: the steady
+slip speed of the standing body pushed forward by a horizontal force (MuJoCo:
+x free, tilt held).
 """
 
 from __future__ import annotations
@@ -19,7 +21,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["casadi_drop", "casadi_rest_depth", "compare_drops", "flat_stance", "mujoco_drop", "mujoco_rest_depth"]
+__all__ = ["casadi_drop", "casadi_rest_depth", "casadi_slip_speed", "compare_drops", "flat_stance", "mujoco_drop",
+           "mujoco_rest_depth", "mujoco_slip_speed"]
 
 
 def flat_stance(model: Any) -> np.ndarray:
@@ -153,3 +156,45 @@ def compare_drops(model: Any, q0: np.ndarray, heights: tuple[float, ...], window
                     "least_casadi": float(c[c.argmax():].min()), "least_mujoco": float(m[m.argmax():].min()),
                     "rms": float(np.sqrt(np.mean((c - m) ** 2)))})
     return out
+
+
+def casadi_slip_speed(model: Any, q0: np.ndarray, push: float) -> float:
+    """Slip speed (m/s) at which the CasADi view's friction on the standing body equals ``push`` body weights."""
+    from scipy.optimize import brentq
+
+    P = model.parameters()
+    c = list(P.coordinates)
+    q = q0.copy()
+    q[c.index(P.base_coordinates[1])] -= casadi_rest_depth(model, q0)
+    W = P.total_mass * P.gravity
+    fn = model.casadi_view().functions["contact"]
+
+    def friction(v: float) -> float:
+        qd = np.zeros_like(q0)
+        qd[c.index(P.base_coordinates[0])] = v
+        return -float(np.sum(np.asarray(fn(q=q, qdot=qd)["f_sphere"])[0]))
+
+    return brentq(lambda v: friction(v) - push * W, 1e-9, 5.0)
+
+
+def mujoco_slip_speed(model: Any, q0: np.ndarray, push: float, seconds: float = 1.0) -> float:
+    """Mean slip speed (m/s) of the MuJoCo view's standing body over the second half of ``seconds`` of a
+    horizontal push of ``push`` body weights (after settling 1.5 s)."""
+    import mujoco
+
+    P = model.parameters()
+    mv, m, d = _locked_mujoco(model, q0, 0.0)
+    j = m.joint(P.base_coordinates[0]).id
+    m.jnt_limited[j] = 0
+    d.qpos[:] = mv.q_to_qpos(q0)
+    for _ in range(round(1.5 / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+    ix = int(m.jnt_dofadr[j])
+    n = round(seconds / m.opt.timestep)
+    v = np.zeros(n)
+    for k in range(n):
+        d.qfrc_applied[:] = 0.0
+        d.qfrc_applied[ix] = push * P.total_mass * P.gravity
+        mujoco.mj_step(m, d)
+        v[k] = d.qvel[ix]
+    return float(np.mean(v[n // 2:]))

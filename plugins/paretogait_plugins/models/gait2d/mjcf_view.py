@@ -30,14 +30,18 @@ Contact: the same spheres, with MuJoCo's soft contact (``solref``,
 Hunt-Crossley law.  Default contact: MuJoCo's default ``solref``/``solimp``, a
 stiffer pair than the CasADi view's (see the README).  A contact model with
 ``[contact_models.<name>.mujoco] stiffness``/``damping`` (N/m, N s/m) is
-calibrated to the CasADi view's law (README, "Contact models").  MuJoCo's
-condim-3 contact with its default pyramidal cone has four edge constraints;
-each carries, at rest, ``aref / R`` with ``aref = -b v - k imp r`` (penetration
-``r``, impedance ``imp`` of ``solimp``) and ``R = (1 - imp) / imp * 2 mu^2 (1 + mu^2) w``
-(``w``: the sphere body's translational ``body_invweight0``, measured: MuJoCo
-4.1), so the normal force is ``4 (k imp r + b v) imp / ((1 - imp) 2 mu^2 (1 + mu^2) w)``.
-Each sphere therefore gets ``k = stiffness c``, ``b = damping c`` with
-``c = mu^2 (1 + mu^2) w / 2``, written as the direct-form
+calibrated to the CasADi view's law (README, "Contact models").  At rest a
+MuJoCo constraint row carries ``aref / R`` with ``aref = -b v - k imp r``
+(penetration ``r``, impedance ``imp`` of ``solimp``) and ``R = (1 - imp) / imp * A``
+(measured, MuJoCo 4.1, ``w`` the sphere body's translational ``body_invweight0``):
+with the elliptic cone (``[mujoco] cone = "elliptic"``) one normal row with
+``A = w`` and two friction rows with ``A = w / impratio``, so the normal force is
+``(k imp r + b v) imp / ((1 - imp) w)`` and slow slip is resisted by
+``b impratio imp / ((1 - imp) w)`` per unit slip velocity; with the default
+pyramidal cone four edge rows with ``A = 2 mu^2 (1 + mu^2) w`` (normal force
+``4 (k imp r + b v) imp / ((1 - imp) 2 mu^2 (1 + mu^2) w)``).  Each sphere
+therefore gets ``k = stiffness c``, ``b = damping c`` with ``c = w`` (elliptic)
+or ``c = mu^2 (1 + mu^2) w / 2`` (pyramidal), written as the direct-form
 ``solref = (-k dmax^2, -b dmax)`` (MuJoCo: ``k = -solref[0] / dmax^2``,
 ``b = -solref[1] / dmax``), and ``priority = 1`` (a sphere/floor pair uses the
 sphere's values): the normal force ``(stiffness imp r + damping v) imp / (1 - imp)``
@@ -103,10 +107,12 @@ def calibrated_solref(params: Parameters, xml: str) -> dict[str, tuple[float, fl
     if not (stiffness > 0.0 and damping >= 0.0):
         raise InputError(f"gait2d MuJoCo contact: stiffness must be > 0 and damping >= 0; got {stiffness}, {damping}")
     mu = float(mj.get("friction", 0.8))
+    # normal-force regulariser per unit w: elliptic cone one normal row (1); pyramidal four edges (mu^2 (1 + mu^2) / 2)
+    per_w = 1.0 if mj.get("cone", "pyramidal") == "elliptic" else mu * mu * (1.0 + mu * mu) / 2.0
     m = mujoco.MjModel.from_xml_string(xml)
     out: dict[str, tuple[float, float]] = {}
     for s in params.spheres:
-        c = mu * mu * (1.0 + mu * mu) * float(m.body_invweight0[m.body(s.body).id, 0]) / 2.0
+        c = per_w * float(m.body_invweight0[m.body(s.body).id, 0])
         out[s.name] = (-stiffness * c * dmax * dmax, -damping * c * dmax)
     return out
 
@@ -128,9 +134,12 @@ def _mjcf(params: Parameters, locked: dict[str, float], sphere_solref: dict[str,
 
     out('<mujoco model="gait2d">')
     out('  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>')
+    cone = ""  # a calibrated contact model may ask for the elliptic cone and a friction impedance ratio
+    if "cone" in mj:
+        cone = f' cone={quoteattr(str(mj["cone"]))} impratio={quoteattr(_f(mj.get("impratio", 1.0)))}'
     out(
         f'  <option timestep={quoteattr(_f(mj.get("timestep", 0.001)))} '
-        f'integrator={quoteattr(str(mj.get("integrator", "Euler")))} gravity="0 0 {_f(-P.gravity)}"/>'
+        f'integrator={quoteattr(str(mj.get("integrator", "Euler")))} gravity="0 0 {_f(-P.gravity)}"{cone}/>'
     )
     out("  <default>")
     out('    <geom contype="0" conaffinity="0" group="1"/>')
