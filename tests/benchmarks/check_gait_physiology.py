@@ -126,6 +126,9 @@ def reflex() -> None:
         res, _, v = simulate_design(study, design)
         print(f"{study} ({design}): {res.status}, {res.time_reached:.1f} s simulated in "
               f"{time.perf_counter() - t0:.1f} s")
+        if res.time_reached < 2.0:  # a fall in the first seconds (the calibrated contact: docs/physiology.md)
+            print(f"  FAIL walks 10 s: {getattr(res, 'message', res.status)}")
+            continue
         g = run_figures(res.model if hasattr(res, "model") else _model(study), res.time, res.q,
                         res.coordinate_names, res.grf_r, res.grf_l)
         tilt = float(np.mean(load_reference(ref).get("pelvis_tilt").mean)) if running else None  # deg
