@@ -76,12 +76,16 @@ def main() -> int:
     ap.add_argument("--param", action="append", default=[])
     ap.add_argument("--solver", action="append", default=[])
     ap.add_argument("--out", type=Path, default=Path("."))
+    ap.add_argument("--reference", help="[reference] path instead of the study's (its guess and metrics)")
+    ap.add_argument("--weights", help="comma-separated weights instead of the study's first vector")
     args = ap.parse_args()
     running = "running" in args.study
     spec = load_study_file(ROOT / "studies" / args.study)
     u, n = (RUN_UTOPIA, RUN_NADIR) if running else (UTOPIA, NADIR)
     spec = spec.model_copy(update={"normalization": NormalizationSection(kind="fixed", utopia=list(u),
                                                                          nadir=list(n))})
+    if args.reference:
+        spec = spec.model_copy(update={"reference": spec.reference.model_copy(update={"path": args.reference})})
     if args.solver:
         spec = spec.with_solver_settings(**{k: json.loads(v) for k, v in (s.split("=", 1) for s in args.solver)})
     with tempfile.TemporaryDirectory() as tmp:
@@ -91,12 +95,16 @@ def main() -> int:
         built = build_study(spec)
         built.search.start(built.n_obj, spec.study.seed)
         w = np.asarray(built.search.ask()[0], dtype=float)
+        if args.weights:
+            w = np.array([float(x) for x in args.weights.split(",")])
         t0 = time.perf_counter()
         res = built.solver.solve(built.problem, w, normalize=True)
     print(f"{args.tag}: {res.state} {res.status}, {res.iterations} iterations, "
           f"{time.perf_counter() - t0:.1f} s (under load: not a benchmark)")
     if res.state != "COMPLETE":
         return 1
+    if res.F_norm is not None:
+        print("  normalised objectives:", ", ".join(f"{v:.3g}" for v in res.F_norm))
     data = shared_data_or_skip()
     ref = (data / "hamner2013" / "tidy_hamner2013_4ms.csv" if running
            else spec.resolve(spec.reference.path))
@@ -105,6 +113,12 @@ def main() -> int:
     crit = (running_criteria if running else walking_criteria)(g)
     for what, ok, value in crit:
         print(f"  {'ok  ' if ok else 'FAIL'} {what}: {value}")
+    if running:  # issue 12: the half cycle must not sit at a duration bound
+        lo, hi = built.solver.duration_bounds()
+        off = lo + 1e-3 < g["half_cycle"] < hi - 1e-3
+        print(f"  {'ok  ' if off else 'FAIL'} half cycle not at a duration bound: "
+              f"{g['half_cycle']:.3f} s in [{lo}, {hi}]")
+        crit.append(("half cycle not at a duration bound", off, f"{g['half_cycle']:.3f}"))
     print("  R^2:", ", ".join(f"{q} {v:.2f}" for q, v in g["r2"].items()))
     print("  dev:", ", ".join(f"{q} {v:.2f}" for q, v in g["dev"].items()))
     print(f"  half cycle {g['half_cycle']:.3f} s; pelvis tilt mean {g['pelvis_tilt_mean_deg']:.1f} deg")
