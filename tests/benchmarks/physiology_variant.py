@@ -2,10 +2,14 @@
 
     python tests/benchmarks/physiology_variant.py TAG [--study walking_collocation.toml]
         [--param SECTION:KEY=VALUE ...] [--solver KEY=JSON ...] [--out DIR]
+        [--weights W1,W2,...] [--reference PATH]
 
 ``--param`` replaces the line ``KEY = ...`` of ``[SECTION]`` in a copy of
 ``data/models/gait2d/parameters.toml`` (VALUE as TOML text), used as the
-model's ``parameter_file``; ``--solver`` updates a ``[solver]`` setting.
+model's ``parameter_file``; ``--solver`` updates a ``[solver]`` setting;
+``--weights`` replaces the first weight vector (e.g. ``0,0,0,1``: one
+objective); ``--reference`` the study's ``[reference] path`` (its guess and
+metrics; the figures stay against Hamner 4 m/s for running).
 Solves the study's first weight vector with the fixed anchors of
 ``tests/solvers/test_gait_physiology.py`` and prints the issue-12 criteria
 and figures (``paretogait.physiology``) against the study's reference for
