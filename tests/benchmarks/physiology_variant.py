@@ -2,11 +2,15 @@
 
     python tests/benchmarks/physiology_variant.py TAG [--study walking_collocation.toml]
         [--param SECTION:KEY=VALUE ...] [--solver KEY=JSON ...] [--model KEY=JSON ...] [--out DIR]
+        [--weights W1,W2,...] [--reference PATH]
 
 ``--param`` replaces the line ``KEY = ...`` of ``[SECTION]`` in a copy of
 ``data/models/gait2d/parameters.toml`` (VALUE as TOML text), used as the
 model's ``parameter_file``; ``--solver`` updates a ``[solver]`` setting and
-``--model`` a ``[model]`` one (e.g. ``--model 'contact="falisse2019"'``).
+``--model`` a ``[model]`` one (e.g. ``--model 'contact="falisse2019"'``);
+``--weights`` replaces the first weight vector (e.g. ``0,0,0,1``: one
+objective); ``--reference`` the study's ``[reference] path`` (its guess and
+metrics; the figures stay against Hamner 4 m/s for running).
 Solves the study's first weight vector with the fixed anchors of
 ``tests/solvers/test_gait_physiology.py`` and prints the issue-12 criteria
 and figures (``paretogait.physiology``) against the study's reference for
@@ -79,12 +83,16 @@ def main() -> int:
     ap.add_argument("--solver", action="append", default=[])
     ap.add_argument("--model", action="append", default=[])
     ap.add_argument("--out", type=Path, default=Path("."))
+    ap.add_argument("--reference", help="[reference] path instead of the study's (its guess and metrics)")
+    ap.add_argument("--weights", help="comma-separated weights instead of the study's first vector")
     args = ap.parse_args()
     running = "running" in args.study
     spec = load_study_file(ROOT / "studies" / args.study)
     u, n = (RUN_UTOPIA, RUN_NADIR) if running else (UTOPIA, NADIR)
     spec = spec.model_copy(update={"normalization": NormalizationSection(kind="fixed", utopia=list(u),
                                                                          nadir=list(n))})
+    if args.reference:
+        spec = spec.model_copy(update={"reference": spec.reference.model_copy(update={"path": args.reference})})
     if args.solver:
         spec = spec.with_solver_settings(**{k: json.loads(v) for k, v in (s.split("=", 1) for s in args.solver)})
     if args.model:
@@ -97,12 +105,16 @@ def main() -> int:
         built = build_study(spec)
         built.search.start(built.n_obj, spec.study.seed)
         w = np.asarray(built.search.ask()[0], dtype=float)
+        if args.weights:
+            w = np.array([float(x) for x in args.weights.split(",")])
         t0 = time.perf_counter()
         res = built.solver.solve(built.problem, w, normalize=True)
     print(f"{args.tag}: {res.state} {res.status}, {res.iterations} iterations, "
           f"{time.perf_counter() - t0:.1f} s (under load: not a benchmark)")
     if res.state != "COMPLETE":
         return 1
+    if res.F_norm is not None:
+        print("  normalised objectives:", ", ".join(f"{v:.3g}" for v in res.F_norm))
     data = shared_data_or_skip()
     ref = (data / "hamner2013" / "tidy_hamner2013_4ms.csv" if running
            else spec.resolve(spec.reference.path))
@@ -111,6 +123,12 @@ def main() -> int:
     crit = (running_criteria if running else walking_criteria)(g)
     for what, ok, value in crit:
         print(f"  {'ok  ' if ok else 'FAIL'} {what}: {value}")
+    if running:  # issue 12: the half cycle must not sit at a duration bound
+        lo, hi = built.solver.duration_bounds()
+        off = lo + 1e-3 < g["half_cycle"] < hi - 1e-3
+        print(f"  {'ok  ' if off else 'FAIL'} half cycle not at a duration bound: "
+              f"{g['half_cycle']:.3f} s in [{lo}, {hi}]")
+        crit.append(("half cycle not at a duration bound", off, f"{g['half_cycle']:.3f}"))
     print("  R^2:", ", ".join(f"{q} {v:.2f}" for q, v in g["r2"].items()))
     print("  dev:", ", ".join(f"{q} {v:.2f}" for q, v in g["dev"].items()))
     print(f"  half cycle {g['half_cycle']:.3f} s; pelvis tilt mean {g['pelvis_tilt_mean_deg']:.1f} deg")
