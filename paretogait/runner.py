@@ -125,6 +125,29 @@ def _study_identity(spec: StudySpec, plugins: list[dict[str, Any]]) -> dict[str,
     return json.loads(json.dumps({"sections": sections, "plugins": records}, default=str))
 
 
+def _with_new_defaults(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Stored plugin records with every setting the plugin gained since at its default.
+
+    A file written before a plugin had a setting (``tendons`` of gait2d, say)
+    ran with what is now that setting's default, so it resumes as the same study.
+    """
+    from paretogait.config import plugin_fields
+
+    out = []
+    for r in records:
+        try:
+            fields = plugin_fields(registry.get(r["family"], r["name"]))
+        except Exception:  # noqa: BLE001 - an unknown plugin: compared as stored
+            out.append(r)
+            continue
+        params = dict(r.get("params", {}))
+        for key, (_, default) in fields.items():
+            if key not in params and default is not ...:
+                params[key] = default
+        out.append({**r, "params": params})
+    return out
+
+
 def _identity_difference(stored: dict[str, Any], given: dict[str, Any]) -> str:
     """The first difference between two study identities, in words."""
     for name in ("study", "normalization", "reference"):
@@ -419,7 +442,7 @@ class Study:
         except (ParetogaitError, ValueError):
             raise StoreError(f"{self.path}: the stored study file text cannot be parsed") from None
         mine = _study_identity(self.spec, self.built.plugins)
-        theirs = _study_identity(stored, stored_plugins)
+        theirs = _study_identity(stored, _with_new_defaults(stored_plugins))
         if mine != theirs:
             raise StoreError(
                 f"{self.path} holds a different study than the one given "

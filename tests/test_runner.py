@@ -189,6 +189,35 @@ def test_resume_accepts_a_default_written_out(toy_two, tmp_path: Path, write_stu
     assert len(log.read_text().splitlines()) == n_first
 
 
+def test_resume_accepts_a_file_written_before_a_plugin_gained_a_setting(toy_two, tmp_path: Path) -> None:
+    """A file whose stored settings lack one the plugin has now (added since, at its default)
+    is the same study; one stored with another value of that setting is not."""
+    import json
+
+    import h5py
+
+    log = tmp_path / "solves.log"
+    out = tmp_path / "s.h5"
+    study = toy_two(solver_extra=f'log_path = "{log}"')
+    Study.from_file(study, out=out).run(progress=False)
+    n_first = len(log.read_text().splitlines())
+
+    def rewrite_lattice(change) -> None:
+        with h5py.File(out, "a") as h:
+            plugins = json.loads(h.attrs["plugins"])
+            for r in plugins:
+                if r["name"] == "lattice":
+                    change(r["params"])
+            h.attrs["plugins"] = json.dumps(plugins)
+
+    rewrite_lattice(lambda p: p.pop("batch_size"))  # as written before lattice had batch_size
+    summary = Study.from_file(study, out=out, resume=True).run(progress=False)
+    assert summary.n_new == 0 and len(log.read_text().splitlines()) == n_first
+    rewrite_lattice(lambda p: p.update(batch_size=3))  # another value: another study
+    with pytest.raises(StoreError, match=r"batch_size = 3 in the file, 0 now"):
+        Study.from_file(study, out=out, resume=True).run(progress=False)
+
+
 def test_resume_refusal_names_the_difference(toy_two, tmp_path: Path) -> None:
     out = tmp_path / "s.h5"
     Study.from_file(toy_two(), out=out).run(progress=False)
