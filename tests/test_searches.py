@@ -163,6 +163,22 @@ def test_nsga2_needs_two_deviation_terms() -> None:
 
 
 # --------------------------------------------------------------- bad input
+def _assert_refused_in_one_line(text: str, message: str, tmp_path: Path) -> None:
+    """``paretogait study run`` of the study ``text``: exit 2, one ``error:`` line with
+    ``message``, no study file."""
+    study = tmp_path / "bad.toml"
+    study.write_text(text, encoding="utf-8")
+    out = tmp_path / "bad.h5"
+    proc = subprocess.run([sys.executable, "-m", "paretogait", "study", "run", str(study),
+                           "--out", str(out)], capture_output=True, text=True, timeout=120,
+                          check=False)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), proc.stderr
+    assert message in lines[0]
+    assert not out.exists()
+
+
 @pytest.mark.parametrize(
     ("search", "message"),
     [
@@ -180,17 +196,7 @@ def test_bad_search_settings_are_one_line_errors_exit_2(search: str, message: st
                                                         tmp_path: Path) -> None:
     text = re.sub(r'\[search\]\nname = "lattice"\ndivisions = 6', "[search]\n" + search,
                   QUICKSTART).replace('"{data}', f'"{ROOT}/data')
-    study = tmp_path / "bad.toml"
-    study.write_text(text, encoding="utf-8")
-    out = tmp_path / "bad.h5"
-    proc = subprocess.run([sys.executable, "-m", "paretogait", "study", "run", str(study),
-                           "--out", str(out)], capture_output=True, text=True, timeout=120,
-                          check=False)
-    assert proc.returncode == 2, proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: "), proc.stderr
-    assert message in lines[0]
-    assert not out.exists()
+    _assert_refused_in_one_line(text, message, tmp_path)
 
 
 # -------------------------------------------------- whole studies, toy twin
@@ -438,17 +444,7 @@ def test_bad_warm_start_settings_are_one_line_errors_exit_2(study_lines: str, me
                                                             tmp_path: Path) -> None:
     text = QUICKSTART.replace('"{data}', f'"{ROOT}/data').replace(
         "[study]\n", f"[study]\n{study_lines}\n", 1)
-    study = tmp_path / "bad.toml"
-    study.write_text(text, encoding="utf-8")
-    out = tmp_path / "bad.h5"
-    proc = subprocess.run([sys.executable, "-m", "paretogait", "study", "run", str(study),
-                           "--out", str(out)], capture_output=True, text=True, timeout=120,
-                          check=False)
-    assert proc.returncode == 2, proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: "), proc.stderr
-    assert message in lines[0]
-    assert not out.exists()
+    _assert_refused_in_one_line(text, message, tmp_path)
 
 
 def test_warm_start_from_a_study_of_another_problem_is_a_one_line_error(tmp_path: Path) -> None:
