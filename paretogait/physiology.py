@@ -161,8 +161,18 @@ def walking_criteria(g: dict[str, Any]) -> list[tuple[str, bool, str]]:
     return c
 
 
-def running_criteria(g: dict[str, Any]) -> list[tuple[str, bool, str]]:
-    """``(criterion, holds, value)`` for collocation running (issue 12, "What must hold")."""
+#: A half cycle within this (s) of a duration bound sits at the bound.
+AT_BOUND = 1e-3
+
+
+def running_criteria(g: dict[str, Any], *, half_cycle: float | None = None,
+                     duration_bounds: tuple[float, float] | None = None) -> list[tuple[str, bool, str]]:
+    """``(criterion, holds, value)`` for collocation running (issue 12, "What must hold").
+
+    With ``half_cycle`` (s, the solve's ``info["half_cycle_duration"]``) and the
+    solver's ``duration_bounds`` (s) also "half cycle not at a duration bound"
+    (further than :data:`AT_BOUND` from both).
+    """
     peaks, pp = g["grf_peaks_bw"], g["grf_peak_percent"]
     top = int(np.argmax(peaks)) if peaks else -1
     stance = g["stance_percent"]
@@ -175,7 +185,11 @@ def running_criteria(g: dict[str, Any]) -> list[tuple[str, bool, str]]:
          top >= 0 and 2.2 <= peaks[top] <= 3.0 and mid, f"{_f(peaks)} at {_f(pp, '{:.0f}')} %"),
         ("any impact peak lower than the active peak",
          top >= 0 and all(p < peaks[top] for i, p in enumerate(peaks) if i != top), _f(peaks)),
-    ]
+    ] + ([] if half_cycle is None or duration_bounds is None else [
+        ("half cycle not at a duration bound",
+         duration_bounds[0] + AT_BOUND < half_cycle < duration_bounds[1] - AT_BOUND,
+         f"{half_cycle:.3f} s in [{duration_bounds[0]:g}, {duration_bounds[1]:g}]"),
+    ])
 
 
 def run_figures(model: Any, time: Any, q: Any, coordinate_names: Any, grf_r: Any, grf_l: Any,

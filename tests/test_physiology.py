@@ -141,3 +141,15 @@ def test_run_figures_read_raw_samples_after_the_start(model) -> None:
     assert run == {"speed within 10 % in both halves": False, "knee flexion >= 80 deg": False,
                    "vertical GRF <= 3.5 BW raw": True,
                    "pelvis tilt within 20 deg of the reference mean": True}
+
+
+def test_running_criteria_name_a_half_cycle_at_a_duration_bound(model) -> None:
+    g = human_figures(model, _walk_cycle(model, grf_scale=2.4))
+    assert "half cycle not at a duration bound" not in {w for w, _, _ in running_criteria(g)}
+
+    def at(T: float) -> bool:
+        crit = {w: ok for w, ok, _ in running_criteria(g, half_cycle=T, duration_bounds=(0.25, 0.6))}
+        return crit["half cycle not at a duration bound"]
+
+    assert not at(0.250) and not at(0.2505) and not at(0.6)  # at (within 1 ms of) a bound
+    assert at(0.34) and at(0.252)

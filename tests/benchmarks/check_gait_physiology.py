@@ -93,7 +93,11 @@ def collocation() -> bool:
         h = human_figures(model, res.trajectory, load_reference(refs[study]))
         print(f" issue 12 (against {refs[study].name}; half cycle {res.info['half_cycle_duration']:.3f} s, "
               f"bounds {load_duration(study)}):")
-        _print(human(h))
+        if human is running_criteria:
+            _print(running_criteria(h, half_cycle=float(res.info["half_cycle_duration"]),
+                                    duration_bounds=tuple(load_duration(study))))
+        else:
+            _print(human(h))
         print("  R^2:", ", ".join(f"{q} {v:.2f}" for q, v in h["r2"].items()))
         print("  dev:", ", ".join(f"{q} {v:.2f}" for q, v in h["dev"].items()))
         print(f"  pelvis tilt mean {h['pelvis_tilt_mean_deg']:.1f} deg "

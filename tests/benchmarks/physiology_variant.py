@@ -120,15 +120,10 @@ def main() -> int:
            else spec.resolve(spec.reference.path))
     g = human_figures(built.model, res.trajectory, load_reference(ref))
     g["half_cycle"] = float(res.info.get("half_cycle_duration", float("nan")))
-    crit = (running_criteria if running else walking_criteria)(g)
+    crit = (running_criteria(g, half_cycle=g["half_cycle"], duration_bounds=built.solver.duration_bounds())
+            if running else walking_criteria(g))
     for what, ok, value in crit:
         print(f"  {'ok  ' if ok else 'FAIL'} {what}: {value}")
-    if running:  # issue 12: the half cycle must not sit at a duration bound
-        lo, hi = built.solver.duration_bounds()
-        off = lo + 1e-3 < g["half_cycle"] < hi - 1e-3
-        print(f"  {'ok  ' if off else 'FAIL'} half cycle not at a duration bound: "
-              f"{g['half_cycle']:.3f} s in [{lo}, {hi}]")
-        crit.append(("half cycle not at a duration bound", off, f"{g['half_cycle']:.3f}"))
     print("  R^2:", ", ".join(f"{q} {v:.2f}" for q, v in g["r2"].items()))
     print("  dev:", ", ".join(f"{q} {v:.2f}" for q, v in g["dev"].items()))
     print(f"  half cycle {g['half_cycle']:.3f} s; pelvis tilt mean {g['pelvis_tilt_mean_deg']:.1f} deg")

@@ -33,11 +33,9 @@ def running():
     model, res = solve_study("running_collocation.toml", RUN_UTOPIA, RUN_NADIR)
     assert res.state == "COMPLETE", res.message
     g = human_figures(model, res.trajectory, load_reference(data / "hamner2013" / "tidy_hamner2013_4ms.csv"))
-    crit = {what: (ok, value) for what, ok, value in running_criteria(g)}
     lo, hi = load_study_file(ROOT / "studies" / "running_collocation.toml").solver.params["duration"]
-    T = float(res.info["half_cycle_duration"])
-    crit["half cycle not at a duration bound"] = (lo + 1e-3 < T < hi - 1e-3, f"{T:.3f} s in [{lo}, {hi}]")
-    return crit
+    return {what: (ok, value) for what, ok, value in running_criteria(
+        g, half_cycle=float(res.info["half_cycle_duration"]), duration_bounds=(lo, hi))}
 
 
 def _holds(crit, what: str) -> None:
