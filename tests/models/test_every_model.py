@@ -41,7 +41,9 @@ def test_model_folder_loads_and_steps(folder) -> None:
 
 #: gait2d's variants chosen in a study's [model] table (issue 11, item 4)
 VARIANTS = {"toes": {"toes": True}, "compliant": {"tendons": "compliant"},
-            "toes-compliant": {"toes": True, "tendons": "compliant"}}
+            "toes-compliant": {"toes": True, "tendons": "compliant"},
+            "falisse2019": {"contact": "falisse2019"},
+            "compliant-falisse2019": {"tendons": "compliant", "contact": "falisse2019"}}
 
 
 @pytest.mark.parametrize("variant", list(VARIANTS))
