@@ -15,14 +15,16 @@ mujoco = pytest.importorskip("mujoco")
 from paretogait_plugins.models.gait2d import Gait2D
 from scipy.optimize import brentq, fsolve
 
+#: gait2d's variants (settings of a study's [model] table) besides the default model
+VARIANTS = {"toes": {"toes": True}, "compliant": {"tendons": "compliant"},
+            "falisse2019": {"contact": "falisse2019"}}
 
-@pytest.fixture(scope="module", params=["default", "toes", "compliant"])
+
+@pytest.fixture(scope="module", params=["default", *VARIANTS])
 def model(request, gait2d) -> Gait2D:
-    """Every model test runs for every variant: the default model, ``toes=True`` and
-    ``tendons="compliant"``."""
-    if request.param == "default":
-        return gait2d
-    return Gait2D(toes=True) if request.param == "toes" else Gait2D(tendons="compliant")
+    """Every model test runs for every variant: the default model, ``toes=True``,
+    ``tendons="compliant"`` and ``contact="falisse2019"``."""
+    return gait2d if request.param == "default" else Gait2D(**VARIANTS[request.param])
 
 
 def _s(view, q: np.ndarray, qd: np.ndarray, a: np.ndarray) -> np.ndarray:
@@ -197,9 +199,11 @@ def _rigid_standing_pose(model: Gait2D, view) -> np.ndarray:
     each foot touching the ground."""
     P = model.parameters()
     c = model.coordinate_names()
-    sph = {s.name: s for s in P.spheres}
-    h, b = np.array(sph["heel_r"].pos), np.array(sph["ball_r"].pos)
-    dh, db = h[1] - sph["heel_r"].radius, b[1] - sph["ball_r"].radius
+    foot = P.feet()[model.layout().sides[0].name]
+    on_foot = sorted((s for s in P.spheres if s.body == foot), key=lambda s: s.pos[0])
+    heel, ball = on_foot[0], on_foot[-1]  # the rearmost and foremost sphere of the foot proper
+    h, b = np.array(heel.pos), np.array(ball.pos)
+    dh, db = h[1] - heel.radius, b[1] - ball.radius
     phi = -np.arctan2(db - dh, b[0] - h[0])  # foot angle that levels both spheres
 
     def pose(tilt: float) -> np.ndarray:
@@ -219,7 +223,15 @@ def _rigid_standing_pose(model: Gait2D, view) -> np.ndarray:
     return q
 
 
+def _default_foot_only(model: Gait2D) -> None:
+    """The heel-and-ball standing tests and their 1 cm / 3 s limits are the default foot's; the
+    falisse2019 foot (softer, six spheres) stands, drops and slips in test_gait2d_contact.py."""
+    if model.contact != "default":
+        pytest.skip("default-foot test: the falisse2019 foot has its own in tests/models/test_gait2d_contact.py")
+
+
 def test_rigid_drop_comes_to_rest_in_mujoco(model: Gait2D, view) -> None:
+    _default_foot_only(model)
     q0 = _rigid_standing_pose(model, view)
     c = model.coordinate_names()
     locked = {name: float(q0[i]) for i, name in enumerate(c) if not name.startswith("pelvis")}
@@ -246,6 +258,7 @@ def test_rigid_drop_comes_to_rest_in_mujoco(model: Gait2D, view) -> None:
 
 
 def test_casadi_contact_balances_body_weight_with_small_penetration(model: Gait2D, view) -> None:
+    _default_foot_only(model)
     q0 = _rigid_standing_pose(model, view)
     c = model.coordinate_names()
     iy, it = c.index("pelvis_ty"), c.index("pelvis_tilt")
@@ -431,7 +444,7 @@ def test_plugin_rules(model: Gait2D) -> None:
     assert clone.get_params() == {
         "body_mass": 75.0, "height": 1.75, "parameter_file": None, "name_prefix": "", "toes": model.toes,
         "tendons": model.tendons,
-        "contact": "default",
+        "contact": model.contact,
     }
     assert model.capabilities == frozenset({"casadi", "mujoco"})
 
