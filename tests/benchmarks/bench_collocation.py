@@ -56,20 +56,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from machine import cpu_model  # tests/benchmarks/machine.py, beside this script
 
 ROOT = Path(__file__).resolve().parents[2]
 TARGET_COLD_S = 60.0
 TARGET_WARM_S = 10.0
-
-
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "?"
 
 
 def _ipopt_version(casadi_dir: str) -> str:
@@ -86,7 +77,7 @@ def machine_facts() -> dict[str, str]:
         affinity = []
     return {
         "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
-        "cpu": _cpu_model(),
+        "cpu": cpu_model(),
         "cores (machine)": str(os.cpu_count()),
         "cores (this process)": f"{len(affinity)} {affinity}",
         "threads": " ".join(f"{v}={os.environ.get(v, '')}"

@@ -36,7 +36,6 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse
-import platform
 import subprocess
 import sys
 import tempfile
@@ -44,19 +43,13 @@ import time
 from pathlib import Path
 
 import numpy as np
+from machine import cpu_model  # tests/benchmarks/machine.py, beside this script
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def _machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    cpu = cpu_model()
     load = os.getloadavg() if hasattr(os, "getloadavg") else ("?",)
     return f"{cpu}, {os.cpu_count()} cores, load average {load[0]:.2f} at the end"
 

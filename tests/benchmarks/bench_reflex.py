@@ -47,19 +47,13 @@ import time
 from pathlib import Path
 
 import numpy as np
+from machine import cpu_model  # tests/benchmarks/machine.py, beside this script
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def machine() -> str:
-    cpu = "?"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    cpu = cpu_model()
     import mujoco
     import numba
 
