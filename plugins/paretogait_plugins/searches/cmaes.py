@@ -54,6 +54,8 @@ from pydantic import Field
 from paretogait.errors import InputError
 from paretogait.interfaces import Search, check_weights
 
+from ._random import GlobalRandomStream
+
 __all__ = ["CmaEs", "softmax"]
 
 
@@ -141,8 +143,8 @@ class CmaEs(Search):
                 )
             bounds = [-b, b]
         self.w0_ = softmax(z0)[0]
-        saved = np.random.get_state()
-        try:
+        self.rng_ = GlobalRandomStream()
+        with self.rng_.active():
             self.es_ = cma.CMAEvolutionStrategy(z0, float(self.sigma0), {
                 "popsize": int(self.popsize),
                 "bounds": bounds,
@@ -153,22 +155,10 @@ class CmaEs(Search):
                 "maxfevals": int(self.max_evaluations),
                 "CMA_diagonal": False,
             })
-            self.rng_state_ = np.random.get_state()
-        finally:
-            np.random.set_state(saved)
         self.Z_: np.ndarray | None = None
         self.asked_count_ = 0
         self.start_pending_ = bool(self.ask_start)
         self.with_start_ = False
-
-    def _swap(self) -> Any:
-        saved = np.random.get_state()
-        np.random.set_state(self.rng_state_)
-        return saved
-
-    def _restore(self, saved: Any) -> None:
-        self.rng_state_ = np.random.get_state()
-        np.random.set_state(saved)
 
     def _ask(self) -> np.ndarray:
         if self.stop_reason_:
@@ -181,11 +171,8 @@ class CmaEs(Search):
         if stop:
             self.stop_reason_ = min(stop)
             return np.zeros((0, self.n_obj_))
-        saved = self._swap()
-        try:
+        with self.rng_.active():
             Z = np.array(self.es_.ask())
-        finally:
-            self._restore(saved)
         self.Z_ = Z
         W = softmax(Z)
         self.with_start_ = self.start_pending_
@@ -202,9 +189,6 @@ class CmaEs(Search):
             self.start_f_ = float(f[0])
             f = f[1:]
             self.with_start_ = False
-        saved = self._swap()
-        try:
+        with self.rng_.active():
             self.es_.tell(list(self.Z_), f.tolist())
-        finally:
-            self._restore(saved)
         self.Z_ = None

@@ -44,6 +44,8 @@ from pydantic import Field
 from paretogait.errors import InputError
 from paretogait.interfaces import Search
 
+from ._random import GlobalRandomStream
+
 __all__ = ["Nsga2", "to_simplex"]
 
 
@@ -97,36 +99,20 @@ class Nsga2(Search):
 
         self.problem_ = Problem(n_var=n_obj, n_obj=self.n_fit_, n_ieq_constr=1,
                                 xl=np.zeros(n_obj), xu=np.ones(n_obj))
-        saved = np.random.get_state()
-        np.random.seed(int(seed) % (2**32))
-        try:
+        self.rng_ = GlobalRandomStream(seed)
+        with self.rng_.active():
             self.algorithm_ = NSGA2(pop_size=int(self.pop_size), repair=SimplexRepair(),
                                     eliminate_duplicates=True)
             self.algorithm_.setup(self.problem_, termination=("n_eval", 10**9), seed=int(seed),
                                   verbose=False)
-            self.rng_state_ = np.random.get_state()
-        finally:
-            np.random.set_state(saved)
         self.pop_: Any = None
         self.asked_count_ = 0
-
-    def _swap(self) -> Any:
-        saved = np.random.get_state()
-        np.random.set_state(self.rng_state_)
-        return saved
-
-    def _restore(self, saved: Any) -> None:
-        self.rng_state_ = np.random.get_state()
-        np.random.set_state(saved)
 
     def _ask(self) -> np.ndarray:
         if self.stop_reason_:
             return np.zeros((0, self.n_obj_))
-        saved = self._swap()
-        try:
+        with self.rng_.active():
             pop = self.algorithm_.ask()
-        finally:
-            self._restore(saved)
         if pop is None or len(pop) == 0:
             self.stop_reason_ = "finished"
             return np.zeros((0, self.n_obj_))
@@ -142,10 +128,7 @@ class Nsga2(Search):
         from pymoo.problems.static import StaticProblem
 
         G = np.where(failed, 1.0, -1.0)[:, None]
-        saved = self._swap()
-        try:
+        with self.rng_.active():
             Evaluator().eval(StaticProblem(self.problem_, F=fitness, G=G), self.pop_)
             self.algorithm_.tell(infills=self.pop_)
-        finally:
-            self._restore(saved)
         self.pop_ = None
