@@ -22,27 +22,14 @@ import numpy as np
 import pytest
 
 from paretogait import open_study
+from paretogait.testing.toy import TOY_PROBLEM_THREE
 
 STUDY = """
 [study]
 name = "killme"
 seed = 7
 
-[model]
-name = "toy_point"
-
-[[objectives]]
-name = "toy_distance"
-anchor = [0.0, 0.0]
-
-[[objectives]]
-name = "toy_distance"
-anchor = [1.0, 0.0]
-
-[[objectives]]
-name = "toy_distance"
-anchor = [0.0, 1.0]
-
+""" + TOY_PROBLEM_THREE + """
 [solver]
 name = "toy_analytic"
 delay = 0.05

@@ -46,6 +46,7 @@ from paretogait.records import SolveResult, Trajectory
 
 __all__ = [
     "TOY_PROBLEM",
+    "TOY_PROBLEM_THREE",
     "TOY_STUDY",
     "ToyAnalyticSolver",
     "ToyDistance",
@@ -72,6 +73,13 @@ anchor = [0.0, 0.0]
 [[objectives]]
 name = "toy_distance"
 anchor = [1.0, 0.0]
+"""
+
+#: :data:`TOY_PROBLEM` with a third objective (anchor ``[0, 1]``): three objectives on the plane.
+TOY_PROBLEM_THREE = TOY_PROBLEM + """
+[[objectives]]
+name = "toy_distance"
+anchor = [0.0, 1.0]
 """
 
 #: The smallest complete toy study: :data:`TOY_PROBLEM`, the analytic solver, a lattice search.

@@ -45,6 +45,8 @@ from pathlib import Path
 import numpy as np
 from machine import cpu_model  # tests/benchmarks/machine.py, beside this script
 
+from paretogait.testing.toy import TOY_PROBLEM_THREE
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -100,21 +102,7 @@ TOY = """
 name = "storage_scale"
 seed = 0
 
-[model]
-name = "toy_point"
-
-[[objectives]]
-name = "toy_distance"
-anchor = [0.0, 0.0]
-
-[[objectives]]
-name = "toy_distance"
-anchor = [1.0, 0.0]
-
-[[objectives]]
-name = "toy_distance"
-anchor = [0.0, 1.0]
-
+""" + TOY_PROBLEM_THREE + """
 [solver]
 name = "toy_analytic"
 
