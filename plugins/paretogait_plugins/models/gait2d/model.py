@@ -118,6 +118,13 @@ class Gait2D(GaitModel):
       OpenSim data sets' feet are flat at about -4 deg: README, "Sole").
       With ``toes = true`` the toe segment's spheres move with the sole (the
       MTP joint stays).
+    * ``knee_stop`` (deg, knee flexion negative): the knees' extension
+      limit, replacing the upper bound of the parameter file's knee range
+      (+10 deg, 2D_gait.osim's) in both views: the collocation bound and the
+      MuJoCo joint limit.  ``-5`` is the stop at 5 deg flexion of the gait2d
+      manual, SCONE's H0918 model and Geyer's reflex model (README, "Knee
+      stop").  ``None`` (default): the file's range, the model as before, bit
+      for bit.
     * ``name_prefix``: a prefix put before every coordinate, body, contact
       sphere, muscle and torque-actuator name (``""``: the parameter file's
       names).  The physics is unchanged; the contract tests use it to show
@@ -153,6 +160,7 @@ class Gait2D(GaitModel):
         tendons: Literal["rigid", "compliant"] = "rigid",
         contact: str = "default",
         foot_flat_angle: float | None = None,
+        knee_stop: float | None = None,
     ) -> None:
         self.body_mass = body_mass
         self.height = height
@@ -162,6 +170,7 @@ class Gait2D(GaitModel):
         self.tendons = tendons
         self.contact = contact
         self.foot_flat_angle = foot_flat_angle
+        self.knee_stop = knee_stop
 
     # ------------------------------------------------------------ parameters
     def parameter_path(self) -> Path:
@@ -173,7 +182,7 @@ class Gait2D(GaitModel):
             self.params_ = load_parameters(
                 self.parameter_path(), body_mass=self.body_mass, height=self.height, prefix=self.name_prefix,
                 toes=self.toes, tendons=self.tendons, contact=self.contact,
-                foot_flat_angle=self.foot_flat_angle,
+                foot_flat_angle=self.foot_flat_angle, knee_stop=self.knee_stop,
             )
         return self.params_
 

@@ -320,6 +320,7 @@ def sole_rotation(heel_ball: list[tuple[np.ndarray, float]], foot_flat_angle: fl
 def load_parameters(
     path: str | Path, *, body_mass: float, height: float, prefix: str = "", toes: bool = False,
     tendons: str = "rigid", contact: str = "default", foot_flat_angle: float | None = None,
+    knee_stop: float | None = None,
 ) -> Parameters:
     """Read the parameter file at ``path`` and scale it to the subject (names with ``prefix``).
 
@@ -332,6 +333,9 @@ def load_parameters(
     ``foot_flat_angle`` (deg): the ankle angle, all other joints at zero, at
     which the sole is level; the foot's contact spheres are rotated in the foot
     frame to make it so (:func:`sole_rotation`); ``None``: as the file gives them.
+    ``knee_stop`` (deg, knee flexion negative): the knees' extension limit, which
+    replaces the upper bound of the file's knee range (both views: the
+    collocation bound and the MuJoCo joint limit); ``None``: the file's range.
     """
     if not isinstance(toes, bool):
         raise InputError(f"The 'toes' parameter of gait2d must be true or false; got {toes!r}")
@@ -344,6 +348,11 @@ def load_parameters(
             and -30.0 <= foot_flat_angle <= 30.0):
         raise InputError(f"The 'foot_flat_angle' parameter of gait2d must be a number of degrees in "
                          f"[-30, 30]; got {foot_flat_angle!r}")
+    if knee_stop is not None and not (
+            isinstance(knee_stop, (int, float)) and not isinstance(knee_stop, bool) and math.isfinite(knee_stop)
+            and -30.0 <= knee_stop <= 10.0):
+        raise InputError(f"The 'knee_stop' parameter of gait2d must be a number of degrees in [-30, 10] "
+                         f"(knee flexion negative); got {knee_stop!r}")
     for what, value in (("body_mass", body_mass), ("height", height)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
             raise InputError(f"The {what!r} parameter of gait2d must be > 0; got {value!r}")
@@ -356,7 +365,8 @@ def load_parameters(
         raise InputError(f"The 'contact' parameter of gait2d must be one of {known}; got {contact!r}")
     try:
         P = _build(raw, float(body_mass), float(height), str(path), toes=toes, contact=contact,
-                   foot_flat_angle=None if foot_flat_angle is None else float(foot_flat_angle))
+                   foot_flat_angle=None if foot_flat_angle is None else float(foot_flat_angle),
+                   knee_stop=None if knee_stop is None else float(knee_stop))
         if tendons == "compliant":
             P = _compliant_tendons(P, raw["tendons"])
         return with_prefix(P, prefix)
@@ -365,7 +375,8 @@ def load_parameters(
 
 
 def _build(raw: dict[str, Any], M: float, H: float, source: str, *, toes: bool = False,
-           contact: str = "default", foot_flat_angle: float | None = None) -> Parameters:
+           contact: str = "default", foot_flat_angle: float | None = None,
+           knee_stop: float | None = None) -> Parameters:
     coordinates = coordinates_for(toes=toes)
     seg = raw["segments"]
     moco = raw["moco"]
@@ -553,6 +564,8 @@ def _build(raw: dict[str, Any], M: float, H: float, source: str, *, toes: bool =
     for c in coordinates:
         entry = coord_entry(c)
         lo, hi = (float(v) for v in entry["range"])
+        if knee_stop is not None and c.rsplit("_", 1)[0] == "knee_angle":
+            hi = math.radians(knee_stop)  # the knee's extension limit (model option; README, "Knee stop")
         if not lo < hi:
             raise InputError(f"gait2d: range of {c!r} must be [lower, upper] with lower < upper")
         ranges[c] = (lo, hi)
