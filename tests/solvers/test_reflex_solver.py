@@ -369,6 +369,22 @@ def test_stride_penalty_charges_strides_outside_the_stance_and_duration_bounds(p
     assert wide.score(d.space.default, W).fitness == pytest.approx(base.fitness, rel=1e-12)
 
 
+def test_flight_penalty_charges_the_fraction_of_raw_samples_with_both_feet_off(problem):
+    """Both feet's raw vertical GRF at or below the contact threshold (no debouncing), as a fraction of the run."""
+    s0, d, base, res = _default_run(problem)
+    thr = 0.45 * problem.model.weight  # a threshold at which part of the 0.6 s counts as "both off"
+    off = (res.grf_r[:, 1] <= thr) & (res.grf_l[:, 1] <= thr)
+    assert 0.02 < off.mean() < 0.98
+    plain = Evaluator(problem, replace(s0, contact_threshold=thr), d).score(d.space.default, W)
+    ev = Evaluator(problem, replace(s0, contact_threshold=thr, flight_penalty=7.0), d)
+    assert ev.score(d.space.default, W).fitness == pytest.approx(plain.fitness + 7.0 * off.mean(), rel=1e-12)
+    # at the default threshold only the drop from the start posture is off the ground: a smaller, nonzero cost
+    off0 = (res.grf_r[:, 1] <= s0.contact_threshold) & (res.grf_l[:, 1] <= s0.contact_threshold)
+    assert 0.0 < off0.mean() < off.mean()
+    ev0 = Evaluator(problem, replace(s0, flight_penalty=7.0), d)
+    assert ev0.score(d.space.default, W).fitness == pytest.approx(base.fitness + 7.0 * off0.mean(), rel=1e-12)
+
+
 def test_the_start_design_is_scored_so_the_result_is_never_worse(problem):
     s = FitnessSettings(speed=1.3, duration=0.4)
     d = ReflexDesign(problem.model, timestep=s.timestep)

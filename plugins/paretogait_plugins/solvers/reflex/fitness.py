@@ -16,6 +16,7 @@ at ``t_end`` (T when it did not fall)::
             + knee_peak_penalty * mean over both knees' strides of ([stride max knee_angle - knee_limit]+ / 0.1 rad)^2
             + stride_penalty * mean over both feet's strides of (out_of([stance_min, stance_max], stance fraction) / 0.1)^2
                                                               + (out_of([cycle_min, cycle_max], duration) / 0.1 s)^2
+            + flight_penalty * fraction of the run's samples with both feet's vertical GRF <= contact_threshold
 
 ``v_half`` is the mean forward pelvis speed over each half of the simulated
 interval (so that a run cannot reach the mean speed by speeding up and then
@@ -54,7 +55,11 @@ whose stance fraction (the foot's debounced contact) or duration lies outside
 ``[stance_min, stance_max]`` / ``[cycle_min, cycle_max]`` s (defaults: the
 stored walking designs' test, 0.5-0.8 and 0.8-1.6 s), so that a swing foot
 scuffing the ground (each scuff a short "stride") does not pass for steps;
-all four off by default.  With ``robust_perturbation = p > 0`` a design is also simulated from its
+all four off by default.  ``flight_penalty`` (off by default) charges the
+fraction of the run in which neither foot touches the ground, on the raw
+samples: a walk has no flight phase, and the debounced contact of the
+stride terms (which fills off-gaps under 50 ms, for MuJoCo's contact
+chatter) hides the 20-40 ms hops of a bouncing stance.  With ``robust_perturbation = p > 0`` a design is also simulated from its
 initial state with the forward velocity scaled by ``1 - p`` and ``1 + p``,
 and its fitness is the mean of the three (its other figures are those of the
 nominal run): a design that survives only from exactly its own start scores
@@ -101,6 +106,7 @@ class FitnessSettings:
     stance_max: float = 0.8
     cycle_min: float = 0.8
     cycle_max: float = 1.6
+    flight_penalty: float = 0.0
     robust_perturbation: float = 0.0
     min_pelvis_height: float = 0.6
     max_trunk_angle: float = 1.0
@@ -257,6 +263,8 @@ class Evaluator:
         grf, peak, n_hs = self._contact_terms(res)
         fitness = (s.fall_penalty * (1.0 - t_end / s.duration) + s.speed_penalty * speed_err
                    + s.effort_weight * effort + s.limit_penalty * limit + s.grf_penalty * grf)
+        if s.flight_penalty > 0 and n:
+            fitness += s.flight_penalty * self._flight_fraction(res)
         if s.step_penalty > 0 and s.min_heel_strikes > 0:
             fitness += s.step_penalty * max(s.min_heel_strikes - n_hs, 0) / s.min_heel_strikes
         if s.grf_peak_penalty > 0 or s.knee_flexion_penalty > 0 or s.knee_peak_penalty > 0 or s.stride_penalty > 0:
@@ -281,6 +289,11 @@ class Evaluator:
         excess = float(np.mean(np.maximum(fy - s.grf_limit, 0.0).sum(axis=0)))
         n_hs = int(heel_strikes(res.time, res.grf_r[:, 1], s.contact_threshold).size)
         return excess, float(fy.max()), n_hs
+
+    def _flight_fraction(self, res: Any) -> float:
+        """Fraction of the run's samples in which both feet's vertical GRF are at most the contact threshold."""
+        thr = self.settings.contact_threshold
+        return float(np.mean((np.asarray(res.grf_r[:, 1]) <= thr) & (np.asarray(res.grf_l[:, 1]) <= thr)))
 
     def _stride_terms(self, res: Any) -> tuple[float, float, float, float]:
         """Summed contact-peak GRF excess (BW) per simulated second; the mean squared stride knee-flexion

@@ -143,7 +143,8 @@ class ReflexSolver(Solver):
       (each stride's largest knee extension above ``knee_limit``),
       ``stride_penalty`` with ``stance_min``/``stance_max`` (stance fraction)
       and ``cycle_min``/``cycle_max`` (s) (each stride outside them),
-      ``robust_perturbation`` (initial-speed perturbation, 0 = off):
+      ``flight_penalty`` (the fraction of the run with both feet off the
+      ground, raw samples: a walk has none), ``robust_perturbation`` (initial-speed perturbation, 0 = off):
       the fitness terms (:mod:`.fitness`); ``min_pelvis_height`` (m) and
       ``max_trunk_angle`` (rad): what counts as a fall.
     * ``stop_at_criterion``: stop CMA-ES as soon as the best design walks the
@@ -190,6 +191,7 @@ class ReflexSolver(Solver):
         stance_max: Annotated[float, Field(ge=0, le=1)] = 0.8,
         cycle_min: Annotated[float, Field(ge=0)] = 0.8,
         cycle_max: Annotated[float, Field(gt=0)] = 1.6,
+        flight_penalty: Annotated[float, Field(ge=0)] = 0.0,
         robust_perturbation: Annotated[float, Field(ge=0, lt=0.5)] = 0.0,
         min_pelvis_height: Annotated[float, Field(ge=0)] = 0.6,
         max_trunk_angle: Annotated[float, Field(gt=0, le=math.pi)] = 1.0,
@@ -228,6 +230,7 @@ class ReflexSolver(Solver):
         self.stride_penalty = stride_penalty
         self.stance_min, self.stance_max = stance_min, stance_max
         self.cycle_min, self.cycle_max = cycle_min, cycle_max
+        self.flight_penalty = flight_penalty
         self.robust_perturbation = robust_perturbation
         self.min_pelvis_height = min_pelvis_height
         self.max_trunk_angle = max_trunk_angle
@@ -265,7 +268,7 @@ class ReflexSolver(Solver):
             knee_peak_penalty=float(self.knee_peak_penalty), stride_penalty=float(self.stride_penalty),
             stance_min=float(self.stance_min), stance_max=float(self.stance_max),
             cycle_min=float(self.cycle_min), cycle_max=float(self.cycle_max),
-            robust_perturbation=float(self.robust_perturbation),
+            flight_penalty=float(self.flight_penalty), robust_perturbation=float(self.robust_perturbation),
             min_pelvis_height=float(self.min_pelvis_height), max_trunk_angle=float(self.max_trunk_angle),
             record_every=int(self.record_every), contact_threshold=float(self.contact_threshold),
             base_state=self._base_state(),
