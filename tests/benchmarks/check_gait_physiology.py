@@ -137,6 +137,7 @@ def reflex() -> None:
     for study, running, ref in (("walking_reflex.toml", False, data / "falisse2019" / "tidy_falisse2019.csv"),
                                 ("walking_reflex_falisse_contact.toml", False,
                                  data / "falisse2019" / "tidy_falisse2019.csv"),
+                                ("walking_reflex_knee_stop.toml", False, data / "falisse2019" / "tidy_falisse2019.csv"),
                                 ("running_reflex.toml", True, data / "hamner2013" / "tidy_hamner2013_4ms.csv")):
         spec = load_study_file(ROOT / "studies" / study)
         design = Path(spec.solver.params["initial"]).name
@@ -153,6 +154,29 @@ def reflex() -> None:
         _print(reflex_criteria(g, running=running, speeds=half_speeds(res), target=v, ref_tilt_mean_deg=tilt))
         print(f"  knee {-g['knee_flexion_max_deg']:.1f} .. {g['knee_max_deg']:+.1f} deg; "
               f"pelvis tilt mean {g['pelvis_tilt_mean_deg']:.1f} deg")
+        _print_shape(study, res, ref)
+
+
+def _print_shape(study: str, res, ref: Path) -> None:
+    """The shape of a reflex design's last full cycle against the reference (R^2, dev, humps), and its
+    raw flight: the criteria above are extremes, the shape says whether the gait looks human."""
+    import numpy as np
+    from paretogait_plugins.solvers.reflex.record import trajectory_from_simulation
+
+    from paretogait.reference import load_reference
+
+    model = _model(study)
+    traj, _ = trajectory_from_simulation(model, res, record_every=1)
+    h = human_figures(model, traj, load_reference(ref))
+    r2 = h["r2"]
+    keep = res.time >= res.time[0] + 1.0
+    off = (res.grf_r[keep, 1] <= 20.0) & (res.grf_l[keep, 1] <= 20.0)
+    print(f"  shape (last cycle): R^2 hip / knee / ankle {r2['hip_flexion']:.2f} / {r2['knee_angle']:.2f} / "
+          f"{r2['ankle_angle']:.2f}, vGRF {r2['grf_vertical']:.2f}; dev_ja {h['dev_ja']:.2f}, "
+          f"dev_grf {h['dev_grf']:.2f}; humps {np.round(h['grf_peaks_bw'], 2).tolist()} BW at "
+          f"{np.round(h['grf_peak_percent']).astype(int).tolist()} %; knee loading flexion "
+          f"{h['knee_loading_flexion_deg']:.1f}, swing {h['knee_swing_flexion_deg']:.1f} deg; "
+          f"both feet off (raw, after 1 s) {off.mean():.3f} of the time")
 
 
 def _model(study: str):
