@@ -18,6 +18,8 @@ so that a change that makes it more human shows.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from paretogait_plugins.solvers.reflex.record import trajectory_from_simulation
@@ -80,7 +82,7 @@ def test_the_largest_knee_flexion_is_in_swing(run):
     on = contact_mask(t, fy, 20.0)
     hs = np.searchsorted(t, heel_strikes(t, fy, 20.0, on=on))
     flex = -np.degrees(res.q[:, res.coordinate_names.index("knee_angle_r")])
-    swings = [flex[a:b][~on[a:b]].max() for a, b in zip(hs[:-1], hs[1:]) if t[a] >= 1.0]
+    swings = [flex[a:b][~on[a:b]].max() for a, b in itertools.pairwise(hs) if t[a] >= 1.0]
     assert len(swings) >= 7
     assert min(swings) >= 45.0, swings
 
