@@ -138,7 +138,9 @@ def reflex() -> None:
                                 ("walking_reflex_falisse_contact.toml", False,
                                  data / "falisse2019" / "tidy_falisse2019.csv"),
                                 ("walking_reflex_knee_stop.toml", False, data / "falisse2019" / "tidy_falisse2019.csv"),
-                                ("running_reflex.toml", True, data / "hamner2013" / "tidy_hamner2013_4ms.csv")):
+                                ("running_reflex.toml", True, data / "hamner2013" / "tidy_hamner2013_4ms.csv"),
+                                ("running_reflex_knee_stop.toml", True,
+                                 data / "hamner2013" / "tidy_hamner2013_4ms.csv")):
         spec = load_study_file(ROOT / "studies" / study)
         design = Path(spec.solver.params["initial"]).name
         t0 = time.perf_counter()

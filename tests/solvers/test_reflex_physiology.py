@@ -1,4 +1,4 @@
-"""Issue 12's reflex-walking criteria on the stored design of the knee-stop study.
+"""Issue 12's reflex criteria on the stored designs of the knee-stop studies (walking and running).
 
 `studies/walking_reflex_knee_stop.toml` (gait2d with the knee stop at 5 deg flexion,
 `[model] knee_stop = -5`) starts from `data/reflex/walking_1.3_knee_stop.json`, trained
@@ -12,8 +12,13 @@ study's settings, raw 2 ms samples after the first second (as
 * swing knee flexion >= 45 deg (here: after toe-off, not the stance's largest flexion);
 * vertical GRF peaks <= 1.6 BW; knee never past +5 deg.
 
-What the design does not do (its shape; docs/physiology.md) is asserted as it stands,
-so that a change that makes it more human shows.
+`studies/running_reflex_knee_stop.toml` (`data/reflex/running_3.5_knee_stop.json`):
+10 s at 3.5 m/s within 10 % with a flight phase in every cycle; swing knee flexion
+>= 80 deg; vertical GRF <= 3.5 BW raw; pelvis tilt within 20 deg of Hamner 2013's
+4 m/s mean.
+
+What the designs do not do (their shape; docs/physiology.md) is asserted as it stands,
+so that a change that makes them more human shows.
 """
 
 from __future__ import annotations
@@ -94,3 +99,54 @@ def test_its_shape_as_it_stands(run):
     h = human_figures(model, traj, load_reference(ROOT / "data" / "references" / "tidy_falisse2019.csv"))
     assert h["r2"]["hip_flexion"] >= 0.8
     assert h["r2"]["knee_angle"] < 0.7 and h["r2"]["ankle_angle"] < 0.4  # criteria of the collocation group: not met
+
+
+RUN_STUDY, RUN_DESIGN = "running_reflex_knee_stop.toml", "running_3.5_knee_stop.json"
+HAMNER_4 = ROOT / "data" / "references" / "tidy_hamner2013_4ms.csv"
+
+
+@pytest.fixture(scope="module")
+def running():
+    from paretogait.config import load_study_file
+    from paretogait.runner import build_study
+
+    res, fig, v = simulate_design(RUN_STUDY, RUN_DESIGN)
+    return res, fig, v, build_study(load_study_file(ROOT / "studies" / RUN_STUDY)).problem.model
+
+
+def test_the_running_study_uses_the_knee_stop_and_its_design():
+    from paretogait.config import load_study_file
+
+    spec = load_study_file(ROOT / "studies" / RUN_STUDY)
+    assert spec.model.params["knee_stop"] == -5.0
+    assert spec.solver.params["initial"].endswith(RUN_DESIGN)
+
+
+def test_it_runs_10_s_at_3_5_m_s_with_flight_in_every_cycle(running):
+    res, fig, v, _ = running
+    assert v == 3.5 and res.status == "completed", res.message
+    v1, v2 = half_speeds(res)
+    assert abs(v1 - v) <= 0.1 * v and abs(v2 - v) <= 0.1 * v, (v1, v2)
+    assert fig["n_heel_strikes"] >= 12
+    assert fig["flight_in_every_cycle"] == 1.0 and fig["flight_fraction"] > 0.15, fig
+    assert fig["stance_fraction"] < 0.45 and 0.5 <= fig["cycle_duration"] <= 0.9, fig
+
+
+def test_issue_12_reflex_running_criteria_hold(running):
+    res, _, v, model = running
+    g = run_figures(model, res.time, res.q, res.coordinate_names, res.grf_r, res.grf_l)
+    tilt = float(np.mean(load_reference(HAMNER_4).get("pelvis_tilt").mean))  # deg
+    checks = reflex_criteria(g, running=True, speeds=half_speeds(res), target=v, ref_tilt_mean_deg=tilt)
+    assert len(checks) == 4
+    failed = [c for c in checks if not c[1]]
+    assert not failed, failed
+
+
+def test_the_running_shape_as_it_stands(running):
+    """Against Hamner 4 m/s: a human vertical GRF shape, not yet human joint angles (docs/physiology.md)."""
+    res, _, _, model = running
+    traj, _ = trajectory_from_simulation(model, res, record_every=1)
+    h = human_figures(model, traj, load_reference(HAMNER_4))
+    assert h["r2"]["grf_vertical"] >= 0.7
+    assert h["flight_fraction"] > 0.1
+    assert h["r2"]["knee_angle"] < 0.5 and h["r2"]["ankle_angle"] < 0.5
