@@ -40,22 +40,28 @@ pytestmark = pytest.mark.slow  # one 10 s simulation (about a second)
 STUDY, DESIGN = "walking_reflex_knee_stop.toml", "walking_1.3_knee_stop.json"
 
 
-@pytest.fixture(scope="module")
-def run():
-    res, fig, v = simulate_design(STUDY, DESIGN)
+def _simulate(study: str, design: str):
+    """The design's 10 s simulation with its study's settings, its gait figures, the speed and the model."""
     from paretogait.config import load_study_file
     from paretogait.runner import build_study
 
-    model = build_study(load_study_file(ROOT / "studies" / STUDY)).problem.model
-    return res, fig, v, model
+    res, fig, v = simulate_design(study, design)
+    return res, fig, v, build_study(load_study_file(ROOT / "studies" / study)).problem.model
 
 
-def test_the_study_uses_the_knee_stop_and_its_design():
+@pytest.fixture(scope="module")
+def run():
+    return _simulate(STUDY, DESIGN)
+
+
+@pytest.mark.parametrize("study, design", [(STUDY, DESIGN), ("running_reflex_knee_stop.toml",
+                                                               "running_3.5_knee_stop.json")])
+def test_the_study_uses_the_knee_stop_and_its_design(study, design):
     from paretogait.config import load_study_file
 
-    spec = load_study_file(ROOT / "studies" / STUDY)
+    spec = load_study_file(ROOT / "studies" / study)
     assert spec.model.params["knee_stop"] == -5.0
-    assert spec.solver.params["initial"].endswith(DESIGN)
+    assert spec.solver.params["initial"].endswith(design)
 
 
 def test_it_walks_10_s_at_1_3_m_s(run):
@@ -107,19 +113,7 @@ HAMNER_4 = ROOT / "data" / "references" / "tidy_hamner2013_4ms.csv"
 
 @pytest.fixture(scope="module")
 def running():
-    from paretogait.config import load_study_file
-    from paretogait.runner import build_study
-
-    res, fig, v = simulate_design(RUN_STUDY, RUN_DESIGN)
-    return res, fig, v, build_study(load_study_file(ROOT / "studies" / RUN_STUDY)).problem.model
-
-
-def test_the_running_study_uses_the_knee_stop_and_its_design():
-    from paretogait.config import load_study_file
-
-    spec = load_study_file(ROOT / "studies" / RUN_STUDY)
-    assert spec.model.params["knee_stop"] == -5.0
-    assert spec.solver.params["initial"].endswith(RUN_DESIGN)
+    return _simulate(RUN_STUDY, RUN_DESIGN)
 
 
 def test_it_runs_10_s_at_3_5_m_s_with_flight_in_every_cycle(running):
