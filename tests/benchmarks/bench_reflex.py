@@ -79,13 +79,15 @@ def rtf(args: argparse.Namespace) -> None:
     model, solver = built.problem.model, built.solver
     design = solver.design(model)
     x = solver.initial_design(model) if args.design is None else None
+    base = solver.fitness_settings().base_state  # a shaped design's start: the reference's heel strike
     if args.design is not None:
-        from paretogait_plugins.solvers.reflex.solver import load_design
+        from paretogait_plugins.solvers.reflex.solver import design_base_state, load_design
 
         stored = load_design(args.design, design.names)
         x = np.where(np.isnan(stored), design.space.default, stored)
+        base = design_base_state(args.design, model)
     print(machine())
-    state = design.initial_state(x, solver.speed)
+    state = design.initial_state(x, solver.speed, base)
     bare_sim = ReflexSimulation(model, timestep=0.002)
 
     def bare() -> float:
@@ -103,6 +105,7 @@ def rtf(args: argparse.Namespace) -> None:
     for dt, dur in ((0.002, 10.0), (0.001, 10.0)):
         sim = ReflexSimulation(model, timestep=dt)
         ctrl = ReflexController.for_model(model, timestep=dt, params=design.controller_params(x))
+        ctrl.target_speed = solver.speed  # as the fitness sets it (the foot-placement feedback's target)
         sim.run(ctrl, duration=0.05, initial_state=state)  # warm-up (Numba loads its cache)
         times, bares, pairs, res = [], [], [], None
         for _ in range(args.repeat):
