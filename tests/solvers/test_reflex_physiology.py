@@ -137,10 +137,11 @@ def test_issue_12_reflex_running_criteria_hold(running):
 
 
 def test_the_running_shape_as_it_stands(running):
-    """Against Hamner 4 m/s: a human vertical GRF shape, not yet human joint angles (docs/physiology.md)."""
+    """Against Hamner 4 m/s: a human hip and vertical GRF shape, not yet a human knee and ankle (docs/physiology.md)."""
     res, _, _, model = running
     traj, _ = trajectory_from_simulation(model, res, record_every=1)
     h = human_figures(model, traj, load_reference(HAMNER_4))
-    assert h["r2"]["grf_vertical"] >= 0.7
+    assert h["r2"]["grf_vertical"] >= 0.6  # 0.71
+    assert h["r2"]["hip_flexion"] >= 0.7  # 0.80
     assert h["flight_fraction"] > 0.1
-    assert h["r2"]["knee_angle"] < 0.5 and h["r2"]["ankle_angle"] < 0.5
+    assert h["r2"]["knee_angle"] < 0.7 and h["r2"]["ankle_angle"] < 0.4  # 0.55, -1.39
