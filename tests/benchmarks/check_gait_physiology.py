@@ -19,9 +19,10 @@ Prints every figure of the walking and running criteria for both lower levels:
   anchors, reported; ``tests/solvers/test_running_physiology.py`` asserts its own-anchors
   prediction);
 * reflex (issue 12): 10 s simulations of the stored designs of
-  ``studies/walking_reflex.toml``, ``studies/walking_reflex_falisse_contact.toml``
-  and ``studies/running_reflex.toml`` (their ``initial`` design), raw 1 kHz
-  samples after the first second.
+  ``studies/walking_reflex.toml``, ``studies/walking_reflex_falisse_contact.toml``,
+  ``studies/walking_reflex_knee_stop.toml``, ``studies/running_reflex.toml`` and
+  ``studies/running_reflex_knee_stop.toml`` (their ``initial`` design), raw samples
+  of the simulation step after the first second, and the shape of the last cycle.
 
 Exits 1 when an issue-4 criterion fails (issue-12 criteria are reported,
 docs/physiology.md lists which hold).
@@ -150,35 +151,37 @@ def reflex() -> None:
         if res.time_reached < 2.0:  # a fall in the first seconds (the calibrated contact: docs/physiology.md)
             print(f"  FAIL walks 10 s: {getattr(res, 'message', res.status)}")
             continue
-        g = run_figures(res.model if hasattr(res, "model") else _model(study), res.time, res.q,
-                        res.coordinate_names, res.grf_r, res.grf_l)
+        model = _model(study)
+        g = run_figures(model, res.time, res.q, res.coordinate_names, res.grf_r, res.grf_l)
         tilt = float(np.mean(load_reference(ref).get("pelvis_tilt").mean)) if running else None  # deg
         _print(reflex_criteria(g, running=running, speeds=half_speeds(res), target=v, ref_tilt_mean_deg=tilt))
         print(f"  knee {-g['knee_flexion_max_deg']:.1f} .. {g['knee_max_deg']:+.1f} deg; "
               f"pelvis tilt mean {g['pelvis_tilt_mean_deg']:.1f} deg")
-        _print_shape(study, res, ref)
+        _print_shape(model, res, ref, spec.solver.params.get("contact_threshold", 20.0))
 
 
-def _print_shape(study: str, res, ref: Path) -> None:
+def _print_shape(model, res, ref: Path, threshold: float) -> None:
     """The shape of a reflex design's last full cycle against the reference (R^2, dev, humps), and its
     raw flight: the criteria above are extremes, the shape says whether the gait looks human."""
     import numpy as np
-    from paretogait_plugins.solvers.reflex.record import trajectory_from_simulation
+    from paretogait_plugins.solvers.reflex.record import (
+        raw_flight_fraction,
+        trajectory_from_simulation,
+    )
 
     from paretogait.reference import load_reference
 
-    model = _model(study)
     traj, _ = trajectory_from_simulation(model, res, record_every=1)
     h = human_figures(model, traj, load_reference(ref))
     r2 = h["r2"]
     keep = res.time >= res.time[0] + 1.0
-    off = (res.grf_r[keep, 1] <= 20.0) & (res.grf_l[keep, 1] <= 20.0)
+    off = raw_flight_fraction(res.grf_r[keep, 1], res.grf_l[keep, 1], threshold)
     print(f"  shape (last cycle): R^2 hip / knee / ankle {r2['hip_flexion']:.2f} / {r2['knee_angle']:.2f} / "
           f"{r2['ankle_angle']:.2f}, vGRF {r2['grf_vertical']:.2f}; dev_ja {h['dev_ja']:.2f}, "
           f"dev_grf {h['dev_grf']:.2f}; humps {np.round(h['grf_peaks_bw'], 2).tolist()} BW at "
           f"{np.round(h['grf_peak_percent']).astype(int).tolist()} %; knee loading flexion "
           f"{h['knee_loading_flexion_deg']:.1f}, swing {h['knee_swing_flexion_deg']:.1f} deg; "
-          f"both feet off (raw, after 1 s) {off.mean():.3f} of the time")
+          f"both feet off (raw, after 1 s) {off:.3f} of the time")
 
 
 def _model(study: str):

@@ -264,7 +264,9 @@ class Evaluator:
         fitness = (s.fall_penalty * (1.0 - t_end / s.duration) + s.speed_penalty * speed_err
                    + s.effort_weight * effort + s.limit_penalty * limit + s.grf_penalty * grf)
         if s.flight_penalty > 0 and n:
-            fitness += s.flight_penalty * self._flight_fraction(res)
+            from .record import raw_flight_fraction
+
+            fitness += s.flight_penalty * raw_flight_fraction(res.grf_r[:, 1], res.grf_l[:, 1], s.contact_threshold)
         if s.step_penalty > 0 and s.min_heel_strikes > 0:
             fitness += s.step_penalty * max(s.min_heel_strikes - n_hs, 0) / s.min_heel_strikes
         if s.grf_peak_penalty > 0 or s.knee_flexion_penalty > 0 or s.knee_peak_penalty > 0 or s.stride_penalty > 0:
@@ -289,11 +291,6 @@ class Evaluator:
         excess = float(np.mean(np.maximum(fy - s.grf_limit, 0.0).sum(axis=0)))
         n_hs = int(heel_strikes(res.time, res.grf_r[:, 1], s.contact_threshold).size)
         return excess, float(fy.max()), n_hs
-
-    def _flight_fraction(self, res: Any) -> float:
-        """Fraction of the run's samples in which both feet's vertical GRF are at most the contact threshold."""
-        thr = self.settings.contact_threshold
-        return float(np.mean((np.asarray(res.grf_r[:, 1]) <= thr) & (np.asarray(res.grf_l[:, 1]) <= thr)))
 
     def _stride_terms(self, res: Any) -> tuple[float, float, float, float]:
         """Summed contact-peak GRF excess (BW) per simulated second; the mean squared stride knee-flexion

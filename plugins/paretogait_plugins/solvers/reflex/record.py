@@ -26,7 +26,8 @@ from paretogait.records import Trajectory
 
 from .simulate import SimulationResult
 
-__all__ = ["FastSignals", "contact_mask", "gait_figures", "heel_strikes", "signals_function", "trajectory_from_simulation"]
+__all__ = ["FastSignals", "contact_mask", "gait_figures", "heel_strikes", "raw_flight_fraction", "signals_function",
+           "trajectory_from_simulation"]
 
 
 def contact_mask(t: np.ndarray, fy: np.ndarray, threshold: float, min_gap: float = 0.05) -> np.ndarray:
@@ -48,6 +49,15 @@ def contact_mask(t: np.ndarray, fy: np.ndarray, threshold: float, min_gap: float
         if later.size and t[later[0]] - t[i0] < min_gap:
             out[i0 : later[0]] = True
     return out
+
+
+def raw_flight_fraction(fy_r: np.ndarray, fy_l: np.ndarray, threshold: float) -> float:
+    """Fraction of the samples in which both feet's vertical GRF are at most ``threshold`` (no debouncing).
+
+    :func:`contact_mask` fills off-gaps under 50 ms (MuJoCo's contact chatter), which also hides
+    the 20-40 ms hops of a bouncing stance; a walk has no sample with both feet off.
+    """
+    return float(np.mean((np.asarray(fy_r, dtype=float) <= threshold) & (np.asarray(fy_l, dtype=float) <= threshold)))
 
 
 def heel_strikes(t: np.ndarray, fy: np.ndarray, threshold: float, min_gap: float = 0.05,
