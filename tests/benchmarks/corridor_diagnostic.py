@@ -1,6 +1,7 @@
 """What walking like the reference costs: a prediction held inside the experimental corridor (issue 12).
 
     python tests/benchmarks/corridor_diagnostic.py TAG [--sd K] [--quantities hip_flexion,knee_angle,...]
+        [--window START,END]
         [the options of physiology_variant.py: --study, --param, --solver, --model, --weights, --out]
 
 Solves the variant twice with the same weights and the fixed anchors of
@@ -9,7 +10,8 @@ reference joint angle of ``--quantities`` (default: the dev_ja angles hip,
 knee, ankle) bounded at every mesh node to the reference mean +- K SD at that
 node's phase, on both sides (node k of the half cycle is k/N x 50 % of the
 cycle for the first side and 50 % later for the mirrored one, as the reference
-initial guess places them).  It prints the normalised objectives of both, the
+initial guess places them).  ``--window 60,80`` holds the corridor only from 60
+to 80 % of each side's cycle (e.g. the swing of running).  It prints the normalised objectives of both, the
 scalarised value and the issue-12 figures of the corridor solve.
 
 Reading it: if the corridor solve is infeasible, the model cannot walk like
@@ -41,6 +43,7 @@ def main() -> int:
     ap = parser(__doc__.splitlines()[0])
     ap.add_argument("--sd", type=float, default=1.0, help="corridor half-width in reference SDs")
     ap.add_argument("--quantities", default="hip_flexion,knee_angle,ankle_angle")
+    ap.add_argument("--window", help="START,END in %% of the gait cycle: hold the corridor only there")
     ap.add_argument("--release", action="store_true",
                     help="then solve without the corridor from the corridor solution: is it a local optimum?")
     args = ap.parse_args()
@@ -52,10 +55,12 @@ def main() -> int:
         print(f"free: {free.state} {free.status}, {free.iterations} iterations, {time.perf_counter() - t0:.1f} s")
         reference = problem.reference  # as the reference initial guess reads it
         N = solver.transcription(problem).N
-        bounds = corridor_bounds(problem.model, reference, args.quantities.split(","), N, args.sd)
+        window = None if args.window is None else tuple(float(x) for x in args.window.split(","))
+        bounds = corridor_bounds(problem.model, reference, args.quantities.split(","), N, args.sd, window)
         t0 = time.perf_counter()
         held = solve_in_corridor(solver, problem, w, bounds, normalize=True)
-        print(f"corridor (+-{args.sd:g} SD of {args.quantities}): {held.state} {held.status}, "
+        where = "" if window is None else f" in {window[0]:g}-{window[1]:g} % of the cycle"
+        print(f"corridor (+-{args.sd:g} SD of {args.quantities}{where}): {held.state} {held.status}, "
               f"{held.iterations} iterations, {time.perf_counter() - t0:.1f} s")
         released = None
         if args.release and held.state == "COMPLETE":

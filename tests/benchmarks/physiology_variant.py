@@ -10,7 +10,8 @@ model's ``parameter_file``; ``--solver`` updates a ``[solver]`` setting and
 ``--model`` a ``[model]`` one (e.g. ``--model 'contact="falisse2019"'``);
 ``--weights`` replaces the first weight vector (e.g. ``0,0,0,1``: one
 objective); ``--reference`` the study's ``[reference] path`` (its guess and
-metrics; the figures stay against Hamner 4 m/s for running).
+metrics; the figures stay against Hamner 4 m/s for running); ``--utopia`` and
+``--nadir`` (comma-separated) other anchors, e.g. a study's own.
 Solves the study's first weight vector with the fixed anchors of
 ``tests/solvers/test_gait_physiology.py`` and prints the issue-12 criteria
 and figures (``paretogait.physiology``) against the study's reference for
@@ -82,6 +83,8 @@ def parser(description: str) -> argparse.ArgumentParser:
     ap.add_argument("--out", type=Path, default=Path("."))
     ap.add_argument("--reference", help="[reference] path instead of the study's (its guess and metrics)")
     ap.add_argument("--weights", help="comma-separated weights instead of the study's first vector")
+    ap.add_argument("--utopia", help="comma-separated anchors instead of the fixed ones (e.g. a study's own)")
+    ap.add_argument("--nadir", help="comma-separated anchors instead of the fixed ones (with --utopia)")
     return ap
 
 
@@ -96,6 +99,10 @@ def build_variant(args: argparse.Namespace, folder: Path) -> tuple[Any, Any, np.
     running = "running" in args.study
     spec = load_study_file(ROOT / "studies" / args.study)
     u, n = (RUN_UTOPIA, RUN_NADIR) if running else (UTOPIA, NADIR)
+    if (args.utopia is None) != (args.nadir is None):
+        raise SystemExit("--utopia and --nadir go together")
+    if args.utopia is not None:
+        u, n = ([float(x) for x in v.split(",")] for v in (args.utopia, args.nadir))
     spec = spec.model_copy(update={"normalization": NormalizationSection(kind="fixed", utopia=list(u),
                                                                          nadir=list(n))})
     if args.reference:

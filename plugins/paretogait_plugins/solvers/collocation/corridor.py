@@ -28,10 +28,18 @@ __all__ = ["corridor_bounds", "solve_in_corridor"]
 
 
 def corridor_bounds(model: Any, reference: Any, quantities: list[str], N: int,
-                    k_sd: float = 1.0) -> dict[int, tuple[np.ndarray, np.ndarray]]:
-    """Coordinate index -> (lower, upper) at nodes ``0..N`` (model units): the reference mean +- ``k_sd`` SD."""
+                    k_sd: float = 1.0, window: tuple[float, float] | None = None,
+                    ) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+    """Coordinate index -> (lower, upper) at nodes ``0..N`` (model units): the reference mean +- ``k_sd`` SD.
+
+    ``window``: ``(start, end)`` in percent of the gait cycle of each side (from its
+    heel strike); a node of a side outside it is left free (bounds -inf, +inf), so a
+    corridor can hold one phase only, e.g. ``(60, 80)`` the swing of running.
+    """
     if not k_sd > 0:
         raise InputError(f"corridor: the half-width must be > 0 SD; got {k_sd!r}")
+    if window is not None and not 0.0 <= window[0] < window[1] <= 100.0:
+        raise InputError(f"corridor: the window must be 0 <= start < end <= 100 (% of the cycle); got {window!r}")
     lay = model.layout()
     names = lay.coordinate_names
     perm, sign = model.mirror.perm_sign("q")
@@ -52,7 +60,11 @@ def corridor_bounds(model: Any, reference: Any, quantities: list[str], N: int,
             m, sd = np.asarray(c.mean, dtype=float), np.asarray(c.sd, dtype=float)
             a = s * ((m - k_sd * sd) * ref_map.scale + ref_map.offset)
             b = s * ((m + k_sd * sd) * ref_map.scale + ref_map.offset)
-            out[idx] = (np.minimum(a, b), np.maximum(a, b))
+            lo, hi = np.minimum(a, b), np.maximum(a, b)
+            if window is not None:
+                outside = (phase < window[0]) | (phase > window[1])
+                lo, hi = np.where(outside, -np.inf, lo), np.where(outside, np.inf, hi)
+            out[idx] = (lo, hi)
             if j == i:
                 break
     return out
