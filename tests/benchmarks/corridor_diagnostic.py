@@ -69,6 +69,11 @@ def main() -> int:
             print(f"released from the corridor solution: {released.state} {released.status}, "
                   f"{released.iterations} iterations, {time.perf_counter() - t0:.1f} s")
     names = [o.plugin_name for o in problem.objectives]
+    # the NLP objective: the scalarised value plus the solver's own terms (regularisation,
+    # penalties); local optima of the same problem compare by it
+    nlp = {k: r.info.get("objective") for k, r in (("free", free), ("corridor", held), ("released", released))
+           if r is not None and r.state == "COMPLETE"}
+    print("  NLP objective:", ", ".join(f"{k} {v:.6g}" for k, v in nlp.items()))
     if free.F_norm is not None:
         print("  free     J~:", ", ".join(f"{n} {v:.4g}" for n, v in zip(names, free.F_norm)),
               f"| max w J~ {np.max(w * free.F_norm):.4g}")

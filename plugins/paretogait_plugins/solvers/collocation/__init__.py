@@ -20,6 +20,7 @@ import numpy as np
 from pydantic import AfterValidator, Field
 
 from paretogait.cache import worker_cache
+from paretogait.errors import InputError
 from paretogait.interfaces import Problem, Solver
 from paretogait.records import SolveResult
 
@@ -61,6 +62,21 @@ class Collocation(Solver):
     * ``guess``: ``"standing"``, ``"random"`` (seeded), ``"reference"``
       (joint angles of the study's reference data) or ``"auto"`` (the
       reference when the study has one with joint angles, else standing).
+    * ``starts``: a multi-start, the initial guesses of a cold solve, tried
+      in turn; the solve keeps the lowest NLP objective (Falisse et al.
+      2019 started from a data-informed and a quasi-random guess and kept
+      the better).  Entries: the ``guess`` kinds (``"random"`` entries get
+      seeds ``seed``, ``seed + 1``, ...) and ``"corridor"``: the
+      reference guess solved with ``corridor_quantities`` held to the
+      reference mean +- ``corridor_sd`` SD at every node, then released
+      (the free problem warm-started from it; a data-informed, dynamically
+      consistent guess, as OpenSim Moco's example2DWalking starts its
+      prediction from a tracking solution).  ``None`` (default): the one
+      ``guess``.  Warm starts (a study's later solves) use their warm start
+      only.  ``info["starts"]`` lists each start's objective.
+    * ``corridor_quantities``: the reference quantities (joint angles the
+      model maps) that a ``"corridor"`` start holds, e.g.
+      ``["hip_flexion", "knee_angle", "ankle_angle"]``.
     * ``tol``, ``max_iter``, ``hessian`` (``"exact"`` or
       ``"limited-memory"``): IPOPT settings.
     * ``regularization``: weight of the mean-squared (scaled) joint
@@ -94,6 +110,10 @@ class Collocation(Solver):
                  scheme: Literal[SCHEMES] = "trapezoidal",
                  duration: Duration | None = None,
                  guess: Literal[("auto", *GUESSES)] = "auto",
+                 starts: Annotated[list[Literal[("auto", *GUESSES, "corridor")]],
+                                   Field(min_length=1, max_length=16)] | None = None,
+                 corridor_quantities: Annotated[list[str], Field(min_length=1)] | None = None,
+                 corridor_sd: Annotated[float, Field(gt=0)] = 1.0,
                  tol: Annotated[float, Field(gt=0, lt=1)] = 1e-4,
                  max_iter: Annotated[int, Field(ge=1, le=MAX_ITERATIONS)] = 2000,
                  hessian: Literal["exact", "limited-memory"] = "exact",
@@ -110,6 +130,9 @@ class Collocation(Solver):
         self.scheme = scheme
         self.duration = duration
         self.guess = guess
+        self.starts = starts
+        self.corridor_quantities = corridor_quantities
+        self.corridor_sd = corridor_sd
         self.tol = tol
         self.max_iter = max_iter
         self.hessian = hessian
@@ -121,6 +144,12 @@ class Collocation(Solver):
         self.passive_penalty = passive_penalty
         self.grf_limit = grf_limit
         self.print_level = print_level
+
+    @classmethod
+    def check_settings(cls, settings: dict[str, Any]) -> None:
+        if "corridor" in (settings.get("starts") or ()) and not settings.get("corridor_quantities"):
+            raise ValueError("corridor_quantities: a \"corridor\" start needs the reference quantities "
+                             "it holds, e.g. [\"hip_flexion\", \"knee_angle\", \"ankle_angle\"]")
 
     # ----------------------------------------------------------------- build
     def duration_bounds(self) -> tuple[float, float]:
@@ -229,12 +258,12 @@ class Collocation(Solver):
         return worker_cache(key, lambda: self._build(problem))
 
     def initial_guess(self, problem: Problem, tr: Transcription,
-                      seed: int) -> tuple[np.ndarray, np.ndarray, float]:
-        """States, controls and half-cycle duration of the initial guess."""
+                      seed: int, kind: str | None = None) -> tuple[np.ndarray, np.ndarray, float]:
+        """States, controls and half-cycle duration of the initial guess (``kind``: default ``guess``)."""
         lo, hi = self.duration_bounds()
         T = float(np.clip(0.55 if self.speed < 2.0 else 0.35, lo, hi))
         ref = getattr(problem, "reference", None)
-        kind = self.guess
+        kind = self.guess if kind is None else kind
         if kind == "auto":
             has_angles = ref is not None and any(
                 m.signal == "q" and m.quantity in ref for m in problem.model.reference_maps().values()
@@ -259,26 +288,76 @@ class Collocation(Solver):
         warm = sol_in.get("V") is not None and np.asarray(sol_in["V"]).size == tr.n_var
         p_unit = np.concatenate([w, np.zeros(n), np.ones(n)])
         if warm:
-            x0 = np.asarray(sol_in["V"], dtype=float).copy()
+            kinds = ["warm"]
+            x0s = [np.asarray(sol_in["V"], dtype=float).copy()]
         else:
-            X, U, T = self.initial_guess(problem, tr, seed)
-            x0 = tr.pack(X, U, T, p_unit)
+            kinds = list(self.starts or [self.guess])
+            if "corridor" in kinds and getattr(problem, "reference", None) is None:
+                raise InputError("solver.starts: a \"corridor\" start needs the study's [reference] data")
+            x0s, r = [], 0
+            for kind in kinds:
+                X, U, T = self.initial_guess(problem, tr, seed + r, "reference" if kind == "corridor" else kind)
+                r += kind == "random"
+                x0s.append(tr.pack(X, U, T, p_unit))
         if normalize:
             p = np.concatenate([w, norm.utopia, norm.span])
         else:
-            # raw objectives (anchor solves): divide each by its value at the
-            # initial point, which leaves the minimiser unchanged but gives IPOPT
-            # an objective of order one
-            tr.fill_accumulators(x0, p_unit)
-            J0 = np.abs(np.asarray(tr.J_function(x0, p_unit)).ravel())
+            # raw objectives (anchor solves): divide each by its value at the first
+            # start, which leaves the minimiser unchanged but gives IPOPT an
+            # objective of order one (the same p for every start: comparable optima)
+            tr.fill_accumulators(x0s[0], p_unit)
+            J0 = np.abs(np.asarray(tr.J_function(x0s[0], p_unit)).ravel())
             p = np.concatenate([w, np.zeros(n), np.where(J0 > 1e-12, J0, 1.0)])
-        tr.fill_accumulators(x0, p)
-        args: dict[str, Any] = {"x0": x0, "p": p, "lbx": tr.lbx, "ubx": tr.ubx, "lbg": tr.lbg,
-                                "ubg": tr.ubg}
-        solver = built["cold"]
+        multipliers = None
         if warm and np.asarray(sol_in.get("lam_g", [])).size == tr.lbg.size:
-            args["lam_g0"] = np.asarray(sol_in["lam_g"], dtype=float)
-            args["lam_x0"] = np.asarray(sol_in["lam_x"], dtype=float)
+            multipliers = (np.asarray(sol_in["lam_g"], dtype=float), np.asarray(sol_in["lam_x"], dtype=float))
+        tried: list[dict[str, Any]] = []
+        best = None
+        for kind, x0 in zip(kinds, x0s):
+            if kind == "corridor":
+                run = self._corridor_start(problem, built, tr, x0, p, w, n)
+            else:
+                run = self._ipopt(built, tr, x0, p, w, n, multipliers=multipliers)
+            tried.append({"start": kind, "status": run["status"], "iterations": run["iterations"],
+                          "objective": run["f"] if run["ok"] else None})
+            if run["ok"] and (best is None or run["f"] < best[1]["f"]):
+                best = (kind, run)
+        if best is None:
+            first = tried[0]
+            return SolveResult.failed(f"IPOPT: {first['status']}", status=first["status"],
+                                      iterations=sum(t["iterations"] for t in tried))
+        kind, run = best
+        sol, V, status, iters = run["sol"], run["V"], run["status"], run["iterations"]
+        parts = tr.unpack(V)
+        J = np.asarray(tr.J_function(V, p)).ravel()
+        traj, events = build_trajectory(problem.model, tr.fn, parts["X"], parts["U"],
+                                        float(parts["T"][0]), float(self.speed),
+                                        contact_threshold=self.contact_threshold)
+        info = dict(events)
+        info["half_cycle_duration"] = float(parts["T"][0])
+        info["t_solver"] = float(run["t"])
+        info["objective"] = float(run["f"])  # the NLP objective (scalarised, with the solver's terms)
+        if len(tried) > 1:
+            info["start"] = kind
+            info["starts"] = tried
+        return SolveResult(
+            state="COMPLETE", F=J, status=status, iterations=iters, trajectory=traj,
+            solution={"V": V, "lam_g": np.asarray(sol["lam_g"]).ravel(),
+                      "lam_x": np.asarray(sol["lam_x"]).ravel()},
+            info=info,
+        )
+
+    def _ipopt(self, built: dict[str, Any], tr: Transcription, x0: np.ndarray, p: np.ndarray, w: np.ndarray,
+               n: int, *, multipliers: tuple[np.ndarray, np.ndarray] | None = None,
+               box: tuple[np.ndarray, np.ndarray] | None = None) -> dict[str, Any]:
+        """One IPOPT run from ``x0`` (warm with ``multipliers``; ``box``: other variable bounds)."""
+        x0 = np.array(x0, dtype=float)
+        tr.fill_accumulators(x0, p)
+        lbx, ubx = (tr.lbx, tr.ubx) if box is None else box
+        args: dict[str, Any] = {"x0": x0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": tr.lbg, "ubg": tr.ubg}
+        solver = built["cold"]
+        if multipliers is not None:
+            args["lam_g0"], args["lam_x0"] = multipliers
             solver = self._warm_solver(built)
         if tr.epigraph:
             # start the epigraph variable where its constraints hold
@@ -288,21 +367,25 @@ class Collocation(Solver):
         sol = solver(**args)
         stats = solver.stats()
         status = str(stats.get("return_status", "unknown"))
-        iters = int(stats.get("iter_count", 0))
         V = np.asarray(sol["x"]).ravel()
-        if status not in _SUCCESS or not np.all(np.isfinite(V)):
-            return SolveResult.failed(f"IPOPT: {status}", status=status, iterations=iters)
-        parts = tr.unpack(V)
-        J = np.asarray(tr.J_function(V, p)).ravel()
-        traj, events = build_trajectory(problem.model, tr.fn, parts["X"], parts["U"],
-                                        float(parts["T"][0]), float(self.speed),
-                                        contact_threshold=self.contact_threshold)
-        info = dict(events)
-        info["half_cycle_duration"] = float(parts["T"][0])
-        info["t_solver"] = float(stats.get("t_wall_total", 0.0))
-        return SolveResult(
-            state="COMPLETE", F=J, status=status, iterations=iters, trajectory=traj,
-            solution={"V": V, "lam_g": np.asarray(sol["lam_g"]).ravel(),
-                      "lam_x": np.asarray(sol["lam_x"]).ravel()},
-            info=info,
-        )
+        f = float(np.asarray(sol["f"]).ravel()[0])
+        ok = status in _SUCCESS and bool(np.all(np.isfinite(V))) and np.isfinite(f)
+        return {"sol": sol, "V": V, "f": f, "ok": ok, "status": status,
+                "iterations": int(stats.get("iter_count", 0)), "t": float(stats.get("t_wall_total", 0.0))}
+
+    def _corridor_start(self, problem: Problem, built: dict[str, Any], tr: Transcription, x0: np.ndarray,
+                        p: np.ndarray, w: np.ndarray, n: int) -> dict[str, Any]:
+        """The ``"corridor"`` start: solve inside the reference corridor, then release (see ``starts``)."""
+        from .corridor import corridor_bounds, corridor_box
+
+        bounds = corridor_bounds(problem.model, problem.reference, list(self.corridor_quantities or ()), tr.N,
+                                 float(self.corridor_sd))
+        held = self._ipopt(built, tr, x0, p, w, n, box=corridor_box(tr, bounds))
+        if not held["ok"]:
+            return held
+        free = self._ipopt(built, tr, held["V"], p, w, n,
+                           multipliers=(np.asarray(held["sol"]["lam_g"]).ravel(),
+                                        np.asarray(held["sol"]["lam_x"]).ravel()))
+        free["iterations"] += held["iterations"]
+        free["t"] += held["t"]
+        return free

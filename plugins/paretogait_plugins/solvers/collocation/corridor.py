@@ -24,7 +24,7 @@ import numpy as np
 
 from paretogait.errors import InputError
 
-__all__ = ["corridor_bounds", "solve_in_corridor"]
+__all__ = ["corridor_bounds", "corridor_box", "solve_in_corridor"]
 
 
 def corridor_bounds(model: Any, reference: Any, quantities: list[str], N: int,
@@ -70,6 +70,17 @@ def corridor_bounds(model: Any, reference: Any, quantities: list[str], N: int,
     return out
 
 
+def corridor_box(tr: Any, bounds: dict[int, tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """The transcription's variable bounds ``(lbx, ubx)`` (copies) intersected with the corridor ``bounds``."""
+    lbx, ubx = tr.lbx.copy(), tr.ubx.copy()
+    start = tr.index["X"].start
+    for i, (lo, hi) in bounds.items():
+        cols = start + np.arange(tr.N + 1) * tr.nx + i
+        lbx[cols] = np.maximum(np.asarray(lo) / tr.x_scale[i], lbx[cols])
+        ubx[cols] = np.minimum(np.asarray(hi) / tr.x_scale[i], ubx[cols])
+    return lbx, ubx
+
+
 def solve_in_corridor(solver: Any, problem: Any, w: Any, bounds: dict[int, tuple[np.ndarray, np.ndarray]],
                       **solve_options: Any) -> Any:
     """``solver.solve(problem, w, ...)`` with the coordinates of ``bounds`` held inside them at every node."""
@@ -80,12 +91,8 @@ def solve_in_corridor(solver: Any, problem: Any, w: Any, bounds: dict[int, tuple
         entry.update(solver._build(problem))
     tr = entry["tr"]
     lbx0, ubx0 = tr.lbx.copy(), tr.ubx.copy()
-    start = tr.index["X"].start
     try:
-        for i, (lo, hi) in bounds.items():
-            cols = start + np.arange(tr.N + 1) * tr.nx + i
-            tr.lbx[cols] = np.maximum(np.asarray(lo) / tr.x_scale[i], lbx0[cols])
-            tr.ubx[cols] = np.minimum(np.asarray(hi) / tr.x_scale[i], ubx0[cols])
+        tr.lbx[:], tr.ubx[:] = corridor_box(tr, bounds)
         return solver.solve(problem, w, **solve_options)
     finally:
         tr.lbx[:], tr.ubx[:] = lbx0, ubx0
