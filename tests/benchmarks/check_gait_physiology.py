@@ -14,7 +14,9 @@ Prints every figure of the walking and running criteria for both lower levels:
   (``studies/walking_falisse_contact.toml``, same anchors; reported, not in the exit status),
   and with toes, compliant tendons, that foot, its sole level at -4 deg and the GRF
   penalty (``studies/walking_toes_compliant_falisse_sole.toml``, same anchors, reported;
-  ``tests/solvers/test_sole_physiology.py`` asserts the criteria it meets), and running
+  ``tests/solvers/test_sole_physiology.py`` asserts the criteria it meets), the same with
+  the joint-acceleration term at 0.01 (``studies/walking_toes_compliant_falisse_sole_qdd.toml``,
+  its own anchors, reported; ``tests/solvers/test_qdd_physiology.py`` asserts them), and running
   with the same model (``studies/running_toes_compliant_falisse_sole.toml``, the running
   anchors, reported; ``tests/solvers/test_running_physiology.py`` asserts its own-anchors
   prediction);
@@ -45,6 +47,7 @@ from paretogait_plugins.solvers.collocation.physiology import (
     walking_checks,
 )
 from test_gait_physiology import NADIR, RUN_NADIR, RUN_UTOPIA, UTOPIA, solve_study
+from test_qdd_physiology import QDD_NADIR, QDD_UTOPIA
 
 from paretogait.physiology import (
     human_figures,
@@ -71,6 +74,7 @@ def collocation() -> bool:
     refs = {"walking_collocation.toml": data / "falisse2019" / "tidy_falisse2019.csv",
             "walking_falisse_contact.toml": data / "falisse2019" / "tidy_falisse2019.csv",
             "walking_toes_compliant_falisse_sole.toml": data / "falisse2019" / "tidy_falisse2019.csv",
+            "walking_toes_compliant_falisse_sole_qdd.toml": data / "falisse2019" / "tidy_falisse2019.csv",
             "running_collocation.toml": data / "hamner2013" / "tidy_hamner2013_4ms.csv",
             "running_toes_compliant_falisse_sole.toml": data / "hamner2013" / "tidy_hamner2013_4ms.csv"}
     ok_all = True
@@ -84,6 +88,9 @@ def collocation() -> bool:
             # toes + compliant tendons + Falisse foot + the sole at -4 deg + GRF penalty (docs: ffa4_tcf19_pen10)
             ("walking_toes_compliant_falisse_sole.toml", walking_checks, walking_criteria, (UTOPIA, NADIR), {},
              False),
+            # the same with the joint-acceleration term at 0.01, its own anchors (tests/solvers/test_qdd_physiology.py)
+            ("walking_toes_compliant_falisse_sole_qdd.toml", walking_checks, walking_criteria,
+             (QDD_UTOPIA, QDD_NADIR), {}, False),
             ("running_collocation.toml", running_checks, running_criteria, (RUN_UTOPIA, RUN_NADIR), {}, True),
             # toes + compliant tendons + Falisse foot + the sole at -4 deg (docs: run_ffa4_tcf19)
             ("running_toes_compliant_falisse_sole.toml", running_checks, running_criteria,

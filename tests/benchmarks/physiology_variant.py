@@ -183,6 +183,11 @@ def main() -> int:
           f"{time.perf_counter() - t0:.1f} s (under load: not a benchmark)")
     if res.state != "COMPLETE":
         return 1
+    if "objective" in res.info:
+        print(f"  NLP objective {res.info['objective']:.6g}")
+    for start in res.info.get("starts", []):  # a multi-start ([solver] starts)
+        print(f"  start {start['start']}: {start['status']}, {start['iterations']} iterations, "
+              f"NLP objective {start['objective']}")
     report(args, spec, built, res)
     return 0
 
