@@ -7,7 +7,10 @@ joint-acceleration term at weight 0.01 (``[solver] regularization``; docs/physio
 ``tidy_falisse2019.csv``.  Criteria that hold are asserted; those that do not are
 strict xfails with the measured value, so they fail when a change makes them hold;
 "~" marks a value within a few hundredths of its threshold (non-strict: the optimum
-IPOPT reaches depends on the CPU, docs/physiology.md).
+IPOPT reaches depends on the CPU, docs/physiology.md).  The prediction is the flexed-knee local optimum
+that the reference guess reaches; a straight-knee optimum of the same problem costs
+less (docs/physiology.md, "The joint-acceleration term"), so this asserts the study's
+prediction, not a claim about what the objectives select.
 
 Slow: one N = 50 solve (about 30 s on one core).
 """
