@@ -7,8 +7,9 @@ Each ``RUN.npz`` is a full gait cycle (``percent`` and the trajectory's cycle
 signals).  A quantity is taken from the run through the model's
 ``reference_maps()`` (coordinate, scale and offset, as the deviation metrics
 read it), so the plot uses the same mapping as R^2 and dev; the reference mean
-+- 1 SD is shaded.  Model-agnostic: ``--model`` builds the run's model (e.g.
-``--model toes=true`` when the runs have the MTP coordinates).
++- 1 SD is shaded.  The runs' model is gait2d at the studies' 62 kg and 1.70 m,
+with ``--model`` settings (e.g. ``--model toes=true`` when the runs have the MTP
+coordinates).
 """
 
 from __future__ import annotations

@@ -76,7 +76,8 @@ class Collocation(Solver):
       only.  ``info["starts"]`` lists each start's objective.
     * ``corridor_quantities``: the reference quantities (joint angles the
       model maps) that a ``"corridor"`` start holds, e.g.
-      ``["hip_flexion", "knee_angle", "ankle_angle"]``.
+      ``["hip_flexion", "knee_angle", "ankle_angle"]``; ``corridor_sd``
+      its half-width in reference SDs (default 1).
     * ``tol``, ``max_iter``, ``hessian`` (``"exact"`` or
       ``"limited-memory"``): IPOPT settings.
     * ``regularization``: weight of the mean-squared (scaled) joint
@@ -289,7 +290,7 @@ class Collocation(Solver):
         p_unit = np.concatenate([w, np.zeros(n), np.ones(n)])
         if warm:
             kinds = ["warm"]
-            x0s = [np.asarray(sol_in["V"], dtype=float).copy()]
+            x0s = [np.asarray(sol_in["V"], dtype=float)]  # _ipopt works on a copy
         else:
             kinds = list(self.starts or [self.guess])
             if "corridor" in kinds and getattr(problem, "reference", None) is None:
