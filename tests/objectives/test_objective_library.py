@@ -122,6 +122,9 @@ CASES = [
          lambda x: float(x[0] ** 2 + x[3] ** 2 + x[4] ** 2)),
     Case("passive_torque", PassiveTorque, "tau_passive", linear([10.0, -25.0], [-40.0, 60.0]),
          ("hip_r", "knee_r"), lambda x: float(np.sum(x**2))),
+    Case("passive_torque_no_mtp", lambda: PassiveTorque(exclude=["mtp_r"]), "tau_passive",
+         linear([10.0, -25.0, 7.0], [-40.0, 60.0, 3.0]), ("hip_r", "knee_r", "mtp_r"),
+         lambda x: float(x[0] ** 2 + x[1] ** 2)),
     Case("torque_effort", TorqueEffort, "a_torque", linear([0.1, -0.7, 0.3], [0.8, 0.4, -1.2]),
          ("mtp_r", "mtp_l", "lumbar"), lambda x: float(np.sum(x**2))),
     Case("cost_of_transport", lambda: CostOfTransport(body_mass=62.0), "edot", EDOT, MUSCLES,
@@ -327,6 +330,8 @@ def test_unknown_label_is_named_with_suggestion() -> None:
         JointAcceleration(exclude=["pelvis_tz"]).bind({"qddot": COORDS})
     with pytest.raises(InputError, match="leaves no coordinates"):
         JointAcceleration(exclude=list(COORDS)).bind({"qddot": COORDS})
+    with pytest.raises(InputError, match="'tau_passive' has no channel 'mtp'"):
+        PassiveTorque(exclude=["mtp"]).bind({"tau_passive": ("hip_r", "mtp_r")})
     with pytest.raises(InputError, match="listed twice"):
         MuscleEffort(muscles=["soleus_r", "soleus_r"]).bind({"a": MUSCLES})
 
@@ -365,6 +370,7 @@ def test_get_params_roundtrip() -> None:
     assert MetabolicRate().get_params() == {"aggregate": "per_muscle", "exponent": 2.0}
     assert CostOfTransport().get_params() == {"body_mass": None}
     assert JointAcceleration().get_params() == {"exclude": None}
+    assert PassiveTorque(exclude=["mtp_r"]).get_params() == {"exclude": ["mtp_r"]}
     assert ArmActivation().get_params() == {}
 
 

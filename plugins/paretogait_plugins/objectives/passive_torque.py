@@ -10,30 +10,46 @@ torques of the passive elastic/damping elements that model ligaments and
 joint limits), ``d`` the distance travelled by the pelvis.  Penalising them
 keeps the predicted joints away from their range limits.
 Unit: ``N^2 m s`` (``(N m)^2 * s / m``).
+
+Which coordinates: by default all of them.  ``exclude`` drops coordinates by
+label (as the model names its ``tau_passive`` channels), e.g. joints whose
+passive torque is an elastic element of the model rather than a range limit.
+Falisse et al.'s code penalises the range-limit moments only; the linear
+spring of their MTP joint (25 N m/rad, 0.4 N m s/rad) is computed separately
+and stays out of the term, so with gait2d's toes (whose ``tau_passive`` of the
+MTP joint is that spring) ``exclude = ["mtp_angle_r", "mtp_angle_l"]``
+reproduces their term.  Labels are bound as in
+:class:`~paretogait_plugins.objectives.muscle_effort.ChannelSelection`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import casadi as ca
 
 from paretogait.interfaces import Objective
+from paretogait_plugins.objectives.muscle_effort import ChannelSelection
 
 __all__ = ["PassiveTorque"]
 
 
-class PassiveTorque(Objective):
-    """``(1/d) * integral of sum_k tau_passive,k^2 dt`` (Falisse 2019 eq. 2.1)."""
+class PassiveTorque(ChannelSelection, Objective):
+    """``(1/d) * integral of sum_k tau_passive,k^2 dt`` (Falisse 2019 eq. 2.1), optionally without some coordinates."""
 
     kind = "integral"
     plugin_name = "passive_torque"
     signals = ("tau_passive",)
     unit = "N^2 m s"
+    selection_signal = "tau_passive"
+    selection_what = "coordinates"
 
-    def __init__(self) -> None:
-        pass
+    def __init__(self, *, exclude: list[str] | None = None) -> None:
+        self.exclude = exclude
+
+    def _exclude(self) -> Sequence[str] | None:
+        return self.exclude
 
     def _integrand(self, s: Mapping[str, Any]) -> Any:
-        return ca.sumsqr(s["tau_passive"])
+        return ca.sumsqr(self._select(s["tau_passive"]))

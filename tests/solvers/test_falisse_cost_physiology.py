@@ -1,0 +1,86 @@
+"""Issue 12's walking criteria of ``studies/walking_falisse2019_cost.toml``'s own prediction.
+
+That study minimises Falisse et al. 2019's weighted-sum cost (metabolic rate squared,
+activations squared, scaled joint accelerations, passive torques, torque-actuator
+excitations, with the weights of their code; the study file derives the spans) on
+gait2d with toes, compliant tendons, the Falisse 2019 foot and its sole at -4 deg,
+with the GRF penalty above 1.4 BW (docs/physiology.md, "Falisse et al. 2019's cost
+function").  Its normalisation is fixed in the file (no anchor solves), so the
+study's own prediction is this one solve of its weights against
+``tidy_falisse2019.csv``.  Criteria that hold are asserted; those that do not are
+strict xfails with the measured value, so they fail when a change makes them hold;
+"~" marks a criterion that lies near its threshold or depends on the optimum IPOPT
+reaches (non-strict).
+
+Slow: one N = 50 solve (about 3 minutes on one core).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_gait_physiology import reference_of
+
+pytestmark = pytest.mark.slow
+
+ROOT = Path(__file__).resolve().parents[2]
+STUDY = "walking_falisse2019_cost.toml"
+
+#: (criterion, None when it holds / the measured value when it does not); "~": non-strict
+CASES = [
+    ("R^2 hip >= 0.7", None),
+    ("R^2 knee >= 0.7", None),
+    ("R^2 ankle >= 0.4", "ankle R^2 -0.01"),
+    ("dev_ja <= 3.5", "dev_ja 4.92"),
+    ("vertical GRF: two humps of 0.95-1.35 BW", "humps 1.40, 0.96, 1.22 BW"),
+    ("first hump at 8-25 % of the cycle", "first hump at 4 %"),
+    ("no vertical GRF above 1.5 BW", None),
+    ("R^2 vertical GRF >= 0.6", "vGRF R^2 0.50"),
+    ("dev_grf <= 3.5", "dev_grf 6.33"),
+    ("knee flexes >= 8 deg in loading response", "~4.3 deg"),
+    ("knee never past 0 deg", None),
+    ("swing knee flexion 55-75 deg", "~swing knee 50.8 deg"),
+    ("stance 58-64 % of the cycle", "~holds here: 58.4 % (near the threshold)"),
+    ("knee moment extensor in early stance, corr >= 0.6", "~holds here: corr 0.62 (near the threshold)"),
+    ("dev_tq <= 3.5", "dev_tq 4.75"),
+]
+
+
+def solve_falisse_cost():
+    """Model and result of the study's solver on its weights, with the study's own (fixed) normalisation."""
+    from paretogait.config import load_study_file
+    from paretogait.runner import build_study
+    from paretogait.testing import shared_data_or_skip
+
+    shared_data_or_skip()
+    spec = load_study_file(ROOT / "studies" / STUDY)
+    assert spec.normalization.kind == "fixed"
+    built = build_study(spec)
+    built.search.start(built.n_obj, spec.study.seed)
+    w = np.asarray(built.search.ask()[0], dtype=float)
+    return built.model, built.solver.solve(built.problem, w, normalize=True)
+
+
+@pytest.fixture(scope="module")
+def criteria() -> dict[str, tuple[bool, str]]:
+    from paretogait.physiology import human_figures, walking_criteria
+
+    model, res = solve_falisse_cost()
+    assert res.state == "COMPLETE", res.message
+    g = human_figures(model, res.trajectory, reference_of(STUDY))
+    return {what: (ok, value) for what, ok, value in walking_criteria(g)}
+
+
+def test_every_walking_criterion_is_listed(criteria) -> None:
+    assert [c for c, _ in CASES] == list(criteria)
+
+
+@pytest.mark.parametrize("criterion", [
+    pytest.param(c, id=c, marks=[pytest.mark.xfail(strict=not r.startswith("~"),
+                                                   reason=f"{r.lstrip('~')}; docs/physiology.md")] if r else [])
+    for c, r in CASES])
+def test_walking_criterion(criterion: str, criteria) -> None:
+    ok, value = criteria[criterion]
+    assert ok, f"{criterion}: {value}"
