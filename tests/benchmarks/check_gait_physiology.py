@@ -16,7 +16,9 @@ Prints every figure of the walking and running criteria for both lower levels:
   penalty (``studies/walking_toes_compliant_falisse_sole.toml``, same anchors, reported;
   ``tests/solvers/test_sole_physiology.py`` asserts the criteria it meets), the same with
   the joint-acceleration term at 0.01 (``studies/walking_toes_compliant_falisse_sole_qdd.toml``,
-  its own anchors, reported; ``tests/solvers/test_qdd_physiology.py`` asserts them), and running
+  its own anchors, reported; ``tests/solvers/test_qdd_physiology.py`` asserts them), Falisse et
+  al. 2019's cost function on that model (``studies/walking_falisse2019_cost.toml``, its fixed
+  normalisation, reported; ``tests/solvers/test_falisse_cost_physiology.py`` asserts it), and running
   with the same model (``studies/running_toes_compliant_falisse_sole.toml``, the running
   anchors, reported; ``tests/solvers/test_running_physiology.py`` asserts its own-anchors
   prediction);
@@ -46,6 +48,7 @@ from paretogait_plugins.solvers.collocation.physiology import (
     running_checks,
     walking_checks,
 )
+from test_falisse_cost_physiology import solve_falisse_cost
 from test_gait_physiology import NADIR, RUN_NADIR, RUN_UTOPIA, UTOPIA, solve_study
 from test_qdd_physiology import QDD_NADIR, QDD_UTOPIA
 
@@ -75,6 +78,7 @@ def collocation() -> bool:
             "walking_falisse_contact.toml": data / "falisse2019" / "tidy_falisse2019.csv",
             "walking_toes_compliant_falisse_sole.toml": data / "falisse2019" / "tidy_falisse2019.csv",
             "walking_toes_compliant_falisse_sole_qdd.toml": data / "falisse2019" / "tidy_falisse2019.csv",
+            "walking_falisse2019_cost.toml": data / "falisse2019" / "tidy_falisse2019.csv",
             "running_collocation.toml": data / "hamner2013" / "tidy_hamner2013_4ms.csv",
             "running_toes_compliant_falisse_sole.toml": data / "hamner2013" / "tidy_hamner2013_4ms.csv"}
     ok_all = True
@@ -91,12 +95,14 @@ def collocation() -> bool:
             # the same with the joint-acceleration term at 0.01, its own anchors (tests/solvers/test_qdd_physiology.py)
             ("walking_toes_compliant_falisse_sole_qdd.toml", walking_checks, walking_criteria,
              (QDD_UTOPIA, QDD_NADIR), {}, False),
+            # Falisse et al. 2019's cost function, the study's own fixed normalisation (None)
+            ("walking_falisse2019_cost.toml", walking_checks, walking_criteria, None, {}, False),
             ("running_collocation.toml", running_checks, running_criteria, (RUN_UTOPIA, RUN_NADIR), {}, True),
             # toes + compliant tendons + Falisse foot + the sole at -4 deg (docs: run_ffa4_tcf19)
             ("running_toes_compliant_falisse_sole.toml", running_checks, running_criteria,
              (RUN_UTOPIA, RUN_NADIR), {}, False)):
         t0 = time.perf_counter()
-        model, res = solve_study(study, *norm, **extra)
+        model, res = solve_study(study, *norm, **extra) if norm is not None else solve_falisse_cost()
         wall = time.perf_counter() - t0
         print(f"{study}{' with ' + str(extra) if extra else ''}: {res.state} {res.status}, "
               f"{res.iterations} iterations, "
