@@ -17,15 +17,12 @@ Slow: one N = 50 solve (about 3 minutes on one core).
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
-from test_gait_physiology import reference_of
+from test_gait_physiology import ROOT, criterion_marks, walking_criteria_of
 
 pytestmark = pytest.mark.slow
 
-ROOT = Path(__file__).resolve().parents[2]
 STUDY = "walking_falisse2019_cost.toml"
 
 #: (criterion, None when it holds / the measured value when it does not); "~": non-strict
@@ -65,22 +62,14 @@ def solve_falisse_cost():
 
 @pytest.fixture(scope="module")
 def criteria() -> dict[str, tuple[bool, str]]:
-    from paretogait.physiology import human_figures, walking_criteria
-
-    model, res = solve_falisse_cost()
-    assert res.state == "COMPLETE", res.message
-    g = human_figures(model, res.trajectory, reference_of(STUDY))
-    return {what: (ok, value) for what, ok, value in walking_criteria(g)}
+    return walking_criteria_of(STUDY, *solve_falisse_cost())
 
 
 def test_every_walking_criterion_is_listed(criteria) -> None:
     assert [c for c, _ in CASES] == list(criteria)
 
 
-@pytest.mark.parametrize("criterion", [
-    pytest.param(c, id=c, marks=[pytest.mark.xfail(strict=not r.startswith("~"),
-                                                   reason=f"{r.lstrip('~')}; docs/physiology.md")] if r else [])
-    for c, r in CASES])
+@pytest.mark.parametrize("criterion", [pytest.param(c, id=c, marks=criterion_marks(r)) for c, r in CASES])
 def test_walking_criterion(criterion: str, criteria) -> None:
     ok, value = criteria[criterion]
     assert ok, f"{criterion}: {value}"

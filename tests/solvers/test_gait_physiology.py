@@ -91,6 +91,22 @@ def solve_study(study: str, utopia: list[float], nadir: list[float], **solver: o
     return built.model, built.solver.solve(built.problem, w, normalize=True)
 
 
+def walking_criteria_of(study: str, model, res) -> dict[str, tuple[bool, str]]:
+    """Issue 12's walking criteria of a solve of ``study``, against the study's reference: ``{criterion: (ok, value)}``."""
+    assert res.state == "COMPLETE", res.message
+    g = human_figures(model, res.trajectory, reference_of(study))
+    return {what: (ok, value) for what, ok, value in walking_criteria(g)}
+
+
+def criterion_marks(reason: str | None) -> list:
+    """The marks of one criterion case: none when it holds (``reason`` None); else an xfail with the
+    measured value, strict unless ``reason`` starts with "~" (near its threshold, or it depends on the
+    optimum IPOPT reaches)."""
+    if not reason:
+        return []
+    return [pytest.mark.xfail(strict=not reason.startswith("~"), reason=f"{reason.lstrip('~')}; docs/physiology.md")]
+
+
 def _assert_all(checks) -> None:
     failed = [f"{what}: {value}" for what, ok, value in checks if not ok]
     assert not failed, "; ".join(failed)

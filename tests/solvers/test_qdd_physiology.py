@@ -18,7 +18,7 @@ Slow: one N = 50 solve (about 30 s on one core).
 from __future__ import annotations
 
 import pytest
-from test_gait_physiology import reference_of, solve_study
+from test_gait_physiology import criterion_marks, solve_study, walking_criteria_of
 
 pytestmark = pytest.mark.slow
 
@@ -53,22 +53,14 @@ CASES = [
 
 @pytest.fixture(scope="module")
 def criteria() -> dict[str, tuple[bool, str]]:
-    from paretogait.physiology import human_figures, walking_criteria
-
-    model, res = solve_study(STUDY, QDD_UTOPIA, QDD_NADIR)
-    assert res.state == "COMPLETE", res.message
-    g = human_figures(model, res.trajectory, reference_of(STUDY))
-    return {what: (ok, value) for what, ok, value in walking_criteria(g)}
+    return walking_criteria_of(STUDY, *solve_study(STUDY, QDD_UTOPIA, QDD_NADIR))
 
 
 def test_every_walking_criterion_is_listed(criteria) -> None:
     assert [c for c, _ in CASES] == list(criteria)
 
 
-@pytest.mark.parametrize("criterion", [
-    pytest.param(c, id=c, marks=[pytest.mark.xfail(strict=not r.startswith("~"),
-                                                   reason=f"{r.lstrip('~')}; docs/physiology.md")] if r else [])
-    for c, r in CASES])
+@pytest.mark.parametrize("criterion", [pytest.param(c, id=c, marks=criterion_marks(r)) for c, r in CASES])
 def test_walking_criterion(criterion: str, criteria) -> None:
     ok, value = criteria[criterion]
     assert ok, f"{criterion}: {value}"

@@ -25,7 +25,7 @@ Slow: one solve each (one to two minutes on one core).
 from __future__ import annotations
 
 import pytest
-from test_gait_physiology import ROOT, RUN_NADIR, RUN_UTOPIA, solve_study
+from test_gait_physiology import ROOT, RUN_NADIR, RUN_UTOPIA, criterion_marks, solve_study
 
 pytestmark = pytest.mark.slow
 
@@ -84,10 +84,7 @@ CASES = [
 
 
 @pytest.mark.parametrize("fixture, criterion", [
-    pytest.param(f, c, id=f"{f}: {c}",
-                 marks=[pytest.mark.xfail(strict=not r.startswith("~"), reason=f"{r.lstrip('~')}; docs/physiology.md")]
-                 if r else [])
-    for f, c, r in CASES])
+    pytest.param(f, c, id=f"{f}: {c}", marks=criterion_marks(r)) for f, c, r in CASES])
 def test_running_criterion(fixture: str, criterion: str, request) -> None:
     ok, value = request.getfixturevalue(fixture)[criterion]
     assert ok, f"{criterion}: {value}"
