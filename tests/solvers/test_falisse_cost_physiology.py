@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_gait_physiology import ROOT, criterion_marks, walking_criteria_of
+from test_gait_physiology import ROOT, walking_criteria_of, walking_criterion_tests
 
 pytestmark = pytest.mark.slow
 
@@ -69,11 +69,4 @@ def criteria() -> dict[str, tuple[bool, str]]:
     return walking_criteria_of(STUDY, *solve_falisse_cost())
 
 
-def test_every_walking_criterion_is_listed(criteria) -> None:
-    assert [c for c, _ in CASES] == list(criteria)
-
-
-@pytest.mark.parametrize("criterion", [pytest.param(c, id=c, marks=criterion_marks(r)) for c, r in CASES])
-def test_walking_criterion(criterion: str, criteria) -> None:
-    ok, value = criteria[criterion]
-    assert ok, f"{criterion}: {value}"
+test_every_walking_criterion_is_listed, test_walking_criterion = walking_criterion_tests(CASES)

@@ -107,6 +107,24 @@ def criterion_marks(reason: str | None) -> list:
     return [pytest.mark.xfail(strict=not reason.startswith("~"), reason=f"{reason.lstrip('~')}; docs/physiology.md")]
 
 
+def walking_criterion_tests(cases: list[tuple[str, str | None]]):
+    """The two tests of a study's ``(criterion, reason)`` cases, for a module with a ``criteria`` fixture.
+
+    ``test_every_walking_criterion_is_listed`` checks that the cases name every walking criterion
+    in order; ``test_walking_criterion`` asserts each one, marked by :func:`criterion_marks`.
+    Assign both to module names starting with ``test_`` so that pytest collects them.
+    """
+    def test_every_walking_criterion_is_listed(criteria) -> None:
+        assert [c for c, _ in cases] == list(criteria)
+
+    @pytest.mark.parametrize("criterion", [pytest.param(c, id=c, marks=criterion_marks(r)) for c, r in cases])
+    def test_walking_criterion(criterion: str, criteria) -> None:
+        ok, value = criteria[criterion]
+        assert ok, f"{criterion}: {value}"
+
+    return test_every_walking_criterion_is_listed, test_walking_criterion
+
+
 def _assert_all(checks) -> None:
     failed = [f"{what}: {value}" for what, ok, value in checks if not ok]
     assert not failed, "; ".join(failed)

@@ -18,7 +18,7 @@ Slow: one N = 50 solve (about 30 s on one core).
 from __future__ import annotations
 
 import pytest
-from test_gait_physiology import criterion_marks, solve_study, walking_criteria_of
+from test_gait_physiology import solve_study, walking_criteria_of, walking_criterion_tests
 
 pytestmark = pytest.mark.slow
 
@@ -56,11 +56,4 @@ def criteria() -> dict[str, tuple[bool, str]]:
     return walking_criteria_of(STUDY, *solve_study(STUDY, QDD_UTOPIA, QDD_NADIR))
 
 
-def test_every_walking_criterion_is_listed(criteria) -> None:
-    assert [c for c, _ in CASES] == list(criteria)
-
-
-@pytest.mark.parametrize("criterion", [pytest.param(c, id=c, marks=criterion_marks(r)) for c, r in CASES])
-def test_walking_criterion(criterion: str, criteria) -> None:
-    ok, value = criteria[criterion]
-    assert ok, f"{criterion}: {value}"
+test_every_walking_criterion_is_listed, test_walking_criterion = walking_criterion_tests(CASES)
