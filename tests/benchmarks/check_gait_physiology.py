@@ -48,7 +48,6 @@ from paretogait_plugins.solvers.collocation.physiology import (
     running_checks,
     walking_checks,
 )
-from test_falisse_cost_physiology import solve_falisse_cost
 from test_gait_physiology import NADIR, RUN_NADIR, RUN_UTOPIA, UTOPIA, solve_study
 from test_qdd_physiology import QDD_NADIR, QDD_UTOPIA
 
@@ -95,14 +94,14 @@ def collocation() -> bool:
             # the same with the joint-acceleration term at 0.01, its own anchors (tests/solvers/test_qdd_physiology.py)
             ("walking_toes_compliant_falisse_sole_qdd.toml", walking_checks, walking_criteria,
              (QDD_UTOPIA, QDD_NADIR), {}, False),
-            # Falisse et al. 2019's cost function, the study's own fixed normalisation (None)
-            ("walking_falisse2019_cost.toml", walking_checks, walking_criteria, None, {}, False),
+            # Falisse et al. 2019's cost function, the study's own fixed normalisation (no anchors given)
+            ("walking_falisse2019_cost.toml", walking_checks, walking_criteria, (), {}, False),
             ("running_collocation.toml", running_checks, running_criteria, (RUN_UTOPIA, RUN_NADIR), {}, True),
             # toes + compliant tendons + Falisse foot + the sole at -4 deg (docs: run_ffa4_tcf19)
             ("running_toes_compliant_falisse_sole.toml", running_checks, running_criteria,
              (RUN_UTOPIA, RUN_NADIR), {}, False)):
         t0 = time.perf_counter()
-        model, res = solve_study(study, *norm, **extra) if norm is not None else solve_falisse_cost()
+        model, res = solve_study(study, *norm, **extra)
         wall = time.perf_counter() - t0
         print(f"{study}{' with ' + str(extra) if extra else ''}: {res.state} {res.status}, "
               f"{res.iterations} iterations, "

@@ -21,9 +21,8 @@ Slow: one N = 50 solve (about 3 minutes on one core).
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
-from test_gait_physiology import ROOT, walking_criteria_of, walking_criterion_tests
+from test_gait_physiology import solve_study, walking_criteria_of, walking_criterion_tests
 
 pytestmark = pytest.mark.slow
 
@@ -49,24 +48,9 @@ CASES = [
 ]
 
 
-def solve_falisse_cost():
-    """Model and result of the study's solver on its weights, with the study's own (fixed) normalisation."""
-    from paretogait.config import load_study_file
-    from paretogait.runner import build_study
-    from paretogait.testing import shared_data_or_skip
-
-    shared_data_or_skip()
-    spec = load_study_file(ROOT / "studies" / STUDY)
-    assert spec.normalization.kind == "fixed"
-    built = build_study(spec)
-    built.search.start(built.n_obj, spec.study.seed)
-    w = np.asarray(built.search.ask()[0], dtype=float)
-    return built.model, built.solver.solve(built.problem, w, normalize=True)
-
-
 @pytest.fixture(scope="module")
 def criteria() -> dict[str, tuple[bool, str]]:
-    return walking_criteria_of(STUDY, *solve_falisse_cost())
+    return walking_criteria_of(STUDY, *solve_study(STUDY))  # the file's fixed normalisation
 
 
 test_every_walking_criterion_is_listed, test_walking_criterion = walking_criterion_tests(CASES)

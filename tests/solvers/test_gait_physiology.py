@@ -70,9 +70,13 @@ def reference_of(study: str):
     return load_reference(spec.resolve(spec.reference.path))
 
 
-def solve_study(study: str, utopia: list[float], nadir: list[float], **solver: object):
+def solve_study(study: str, utopia: list[float] | None = None, nadir: list[float] | None = None,
+                **solver: object):
     """Model and result of the study's solver on its first weight vector, normalised by utopia/nadir.
 
+    Without ``utopia``/``nadir`` the study's own normalisation is used, which must then be one
+    that needs no anchor solves (``kind = "fixed"`` or ``"none"``); with them, the study must have
+    the four seed objectives those anchors belong to.
     ``solver``: settings that replace the study's ``[solver]`` ones.
     """
     from paretogait.config import NormalizationSection, load_study_file
@@ -81,11 +85,16 @@ def solve_study(study: str, utopia: list[float], nadir: list[float], **solver: o
 
     shared_data_or_skip()
     spec = load_study_file(ROOT / "studies" / study)
-    assert [o.name for o in spec.objectives] == OBJECTIVES
     if solver:
         spec = spec.with_solver_settings(**solver)
-    norm = NormalizationSection(kind="fixed", utopia=list(utopia), nadir=list(nadir))
-    built = build_study(spec.model_copy(update={"normalization": norm}))
+    if utopia is None or nadir is None:
+        assert utopia is None and nadir is None, "utopia and nadir go together"
+        assert spec.normalization.kind in ("fixed", "none"), spec.normalization.kind
+    else:
+        assert [o.name for o in spec.objectives] == OBJECTIVES
+        norm = NormalizationSection(kind="fixed", utopia=list(utopia), nadir=list(nadir))
+        spec = spec.model_copy(update={"normalization": norm})
+    built = build_study(spec)
     built.search.start(built.n_obj, spec.study.seed)
     w = np.asarray(built.search.ask()[0], dtype=float)
     return built.model, built.solver.solve(built.problem, w, normalize=True)

@@ -16,9 +16,10 @@ label (as the model names its ``tau_passive`` channels), e.g. joints whose
 passive torque is an elastic element of the model rather than a range limit.
 Falisse et al.'s code penalises the range-limit moments only; the linear
 spring of their MTP joint (25 N m/rad, 0.4 N m s/rad) is computed separately
-and stays out of the term, so with gait2d's toes (whose ``tau_passive`` of the
-MTP joint is that spring) ``exclude = ["mtp_angle_r", "mtp_angle_l"]``
-reproduces their term.  Labels are bound as in
+and stays out of the term.  gait2d's toes have one ``tau_passive`` channel per
+MTP joint holding that spring, its damper and the range limit together, so
+``exclude = ["mtp_angle_r", "mtp_angle_l"]`` leaves the spring out (and the MTP
+limit with it).  Labels are bound as in
 :class:`~paretogait_plugins.objectives.muscle_effort.ChannelSelection`.
 """
 
