@@ -33,12 +33,12 @@ def stored_prediction(study: str, solution: str):
 
 def stored_solution_tests(study: str, solution: str, eval_id: int, w: list[float], dev: float, *,
                           made_by: str | None = None, criteria_of=walking_criteria_of):
-    """Three tests of a study's stored solution: it is evaluation ``eval_id`` of the study
+    """Four tests of a study's stored solution: it is evaluation ``eval_id`` of the study
     ``made_by`` (default: ``study``; -1: made by a script, not a study run) at ``w`` with summed
     deviation ``dev``, of today's problem of ``study`` (same anchor token); the warm start returns
-    to it (at most 10 iterations, no scaled state, control or step moved by 0.1 or more); and a
-    ``criteria`` fixture
-    of its prediction, ``criteria_of(study, model, result)`` (walking by default, for
+    to it (at most 25 iterations, no scaled state, control or step moved by 0.1 or more); a solve
+    at a hundred times tighter IPOPT tol lowers its objective by less than 0.5 %; and a
+    ``criteria`` fixture of its prediction, ``criteria_of(study, model, result)`` (walking by default, for
     :func:`walking_criterion_tests`).  Assign them to module names (``test_...`` and
     ``criteria``) so that pytest collects them."""
 
@@ -53,7 +53,9 @@ def stored_solution_tests(study: str, solution: str, eval_id: int, w: list[float
     def test_the_warm_start_returns_to_the_stored_optimum() -> None:
         stored, built, res = stored_prediction(study, solution)
         assert res.state == "COMPLETE", res.message
-        assert res.iterations <= 10, f"{res.iterations} iterations: the optimum moved; regenerate {solution}"
+        # at tol 1e-6 the warm barrier (mu_init 1e-6) starts at the tolerance itself: returning to a
+        # stored optimum takes 10-20 iterations (15 for the knee-stop best); a moved optimum takes more
+        assert res.iterations <= 25, f"{res.iterations} iterations: the optimum moved; regenerate {solution}"
         # the scaled states, controls and steps (order one); not the objective accumulators,
         # which follow from them and are as large as the integrals (tens)
         index = built.solver.transcription(built.problem).index
@@ -61,10 +63,24 @@ def stored_solution_tests(study: str, solution: str, eval_id: int, w: list[float
         moved = max(float(dV[sl].max()) for name, sl in index.items() if name not in ("Q", "Qm"))
         assert moved < 0.1, f"the solution moved by {moved:.3g}; regenerate {solution}"
 
+    def test_the_stored_optimum_is_converged() -> None:
+        # IPOPT's tol is relative to the NLP's scaling: a small objective (a weighted sum whose
+        # largest terms have weight 0) can meet it far above the optimum.  A hundred times tighter,
+        # the solve from the stored point must not find a lower objective by more than 0.5 %.
+        stored, built, res = stored_prediction(study, solution)
+        tight = type(built.solver)(**{**built.solver.get_params(), "tol": built.solver.tol / 100})
+        again = tight.solve(built.problem, stored.w, normalize=True, warm_start=stored.warm_start())
+        assert again.state == "COMPLETE", again.message
+        f, f_tight = float(res.info["objective"]), float(again.info["objective"])
+        assert f_tight > f - 0.005 * abs(f), (
+            f"at tol {tight.tol:g} the objective falls from {f:.6g} to {f_tight:.6g}: the stored solution "
+            f"is not converged; regenerate {solution} with a tighter [solver] tol")
+
     @pytest.fixture(scope="module")
     def criteria() -> dict[str, tuple[bool, str]]:
         _, built, res = stored_prediction(study, solution)
         return criteria_of(study, built.model, res)
 
-    return test_the_stored_solution_is_the_study_s_best, test_the_warm_start_returns_to_the_stored_optimum, criteria
+    return (test_the_stored_solution_is_the_study_s_best, test_the_warm_start_returns_to_the_stored_optimum,
+            test_the_stored_optimum_is_converged, criteria)
 

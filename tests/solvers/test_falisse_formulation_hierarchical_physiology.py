@@ -44,5 +44,6 @@ CASES = walking_cases({
 })
 
 (test_the_stored_solution_is_the_study_s_best, test_the_warm_start_returns_to_the_stored_optimum,
+ test_the_stored_optimum_is_converged,
  criteria) = stored_solution_tests(STUDY, SOLUTION, 107, [0.21875, 0.34375, 0.234375, 0.203125], 11.92)
 test_every_walking_criterion_is_listed, test_walking_criterion = walking_criterion_tests(CASES)

@@ -31,6 +31,7 @@ STUDY = "running_toes_compliant_falisse_sole_tilt_swing_start.toml"
 SOLUTION = "running_toes_compliant_falisse_sole_tilt_swing_start.npz"
 
 (test_the_stored_solution_is_the_study_s_best, test_the_warm_start_returns_to_the_stored_optimum,
+ test_the_stored_optimum_is_converged,
  criteria) = stored_solution_tests(STUDY, SOLUTION, -1, [0.25, 0.25, 0.25, 0.25], 3.50,
                                    criteria_of=running_criteria_of)
 

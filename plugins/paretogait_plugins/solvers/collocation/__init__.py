@@ -74,13 +74,18 @@ class Collocation(Solver):
       consistent guess, as OpenSim Moco's example2DWalking starts its
       prediction from a tracking solution).  ``None`` (default): the one
       ``guess``.  Warm starts (a study's later solves) use their warm start
-      only.  ``info["starts"]`` lists each start's objective.
+      only; one that fails is solved once more from the same point, cold (the
+      adaptive barrier, no multipliers).  ``info["starts"]`` lists each
+      start's objective.
     * ``corridor_quantities``: the reference quantities (joint angles the
       model maps) that a ``"corridor"`` start holds, e.g.
       ``["hip_flexion", "knee_angle", "ankle_angle"]``; ``corridor_sd``
       its half-width in reference SDs (default 1).
     * ``tol``, ``max_iter``, ``hessian`` (``"exact"`` or
-      ``"limited-memory"``): IPOPT settings.
+      ``"limited-memory"``): IPOPT settings (``tol`` also its
+      ``constr_viol_tol``; default 1e-6: at 1e-4 warm-started solves with a
+      small objective stopped 25-30 % above their optimum, docs/collocation.md,
+      "Tolerance").
     * ``mu_max``: IPOPT's ``mu_max``, the largest barrier parameter its
       adaptive strategy may choose in a cold solve (``None``: IPOPT's
       default, 1e5).  Some problems drive the adaptive barrier to its
@@ -122,7 +127,7 @@ class Collocation(Solver):
                                    Field(min_length=1, max_length=16)] | None = None,
                  corridor_quantities: Annotated[list[str], Field(min_length=1)] | None = None,
                  corridor_sd: Annotated[float, Field(gt=0)] = 1.0,
-                 tol: Annotated[float, Field(gt=0, lt=1)] = 1e-4,
+                 tol: Annotated[float, Field(gt=0, lt=1)] = 1e-6,
                  max_iter: Annotated[int, Field(ge=1, le=MAX_ITERATIONS)] = 2000,
                  hessian: Literal["exact", "limited-memory"] = "exact",
                  mu_max: Annotated[float, Field(gt=0)] | None = None,
@@ -218,6 +223,14 @@ class Collocation(Solver):
             "ipopt.sb": "yes",
             "ipopt.tol": self.tol,
             "ipopt.constr_viol_tol": self.tol,
+            # IPOPT's "acceptable" stop (Solved_To_Acceptable_Level) for a solve that creeps
+            # without reaching tol: 15 iterations in a row within a hundred times tol whose
+            # objective changes by less than 1e-6 (relative) each, so a solve still descending
+            # never stops there (docs/collocation.md, "Tolerance")
+            "ipopt.acceptable_tol": 100 * self.tol,
+            "ipopt.acceptable_constr_viol_tol": 100 * self.tol,
+            "ipopt.acceptable_obj_change_tol": 1e-6,
+            "ipopt.acceptable_iter": 15,
             "ipopt.max_iter": self.max_iter,
             "ipopt.linear_solver": "mumps",
             # METIS ordering: 2-3x less fill than MUMPS' default on these KKT systems
@@ -334,12 +347,21 @@ class Collocation(Solver):
                           "objective": run["f"] if run["ok"] else None})
             if run["ok"] and (best is None or run["f"] < best[1]["f"]):
                 best = (kind, run)
+        if best is None and warm:
+            # a warm solve that fails (e.g. creeps to max_iter with the barrier held small) gets
+            # one cold solve from the same point: the adaptive barrier, no multipliers
+            run = self._ipopt(built, tr, x0s[0], p, w, n)
+            tried.append({"start": "cold from the warm point", "status": run["status"],
+                          "iterations": run["iterations"], "objective": run["f"] if run["ok"] else None})
+            if run["ok"]:
+                best = ("cold from the warm point", run)
         if best is None:
             first = tried[0]
             return SolveResult.failed(f"IPOPT: {first['status']}", status=first["status"],
                                       iterations=sum(t["iterations"] for t in tried))
         kind, run = best
-        sol, V, status, iters = run["sol"], run["V"], run["status"], run["iterations"]
+        sol, V, status, run_iters = run["sol"], run["V"], run["status"], run["iterations"]
+        iters = sum(t["iterations"] for t in tried) if warm else run_iters
         parts = tr.unpack(V)
         J = np.asarray(tr.J_function(V, p)).ravel()
         traj, events = build_trajectory(problem.model, tr.fn, parts["X"], parts["U"],
@@ -349,7 +371,9 @@ class Collocation(Solver):
         info["half_cycle_duration"] = float(parts["T"][0])
         info["t_solver"] = float(run["t"])
         info["objective"] = float(run["f"])  # the NLP objective (scalarised, with the solver's terms)
-        if len(tried) > 1:
+        if warm and len(tried) > 1:
+            info["cold_fallback"] = 1.0  # the warm solve failed; this is the cold solve from its point
+        elif len(tried) > 1:
             info["start"] = kind
             info["starts"] = tried
         return SolveResult(
