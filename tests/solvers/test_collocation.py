@@ -125,6 +125,25 @@ def test_warm_start_after_a_change_of_weights_is_cheaper(solved) -> None:
     assert again.iterations < res.iterations
 
 
+def test_a_failed_warm_solve_is_retried_cold_from_its_point(solved, monkeypatch) -> None:
+    solver, problem, res = solved
+    ipopt, calls = solver._ipopt, []
+
+    def warm_fails(built, tr, x0, p, w, n, *, multipliers=None, box=None):
+        calls.append("warm" if multipliers is not None else "cold")
+        if multipliers is not None:  # as a warm solve that crept to its iteration limit
+            return {"sol": None, "V": x0, "f": float("nan"), "ok": False,
+                    "status": "Maximum_Iterations_Exceeded", "iterations": 7, "t": 0.0}
+        return ipopt(built, tr, x0, p, w, n, multipliers=multipliers, box=box)
+
+    monkeypatch.setattr(solver, "_ipopt", warm_fails)
+    again = solver.solve(problem, [0.6, 0.4], warm_start=res, normalize=False)
+    assert calls == ["warm", "cold"]
+    assert again.state == "COMPLETE", again.message
+    assert again.info["cold_fallback"] == 1.0
+    assert again.iterations > 7  # the failed warm solve's iterations are counted
+
+
 def test_iteration_limit_gives_a_fail_record_not_an_exception() -> None:
     solver = registry.create("solvers", "collocation", {"mesh_intervals": 4, "max_iter": 2})
     res = solver.solve(_problem(["muscle_effort"]), [1.0], normalize=False)
