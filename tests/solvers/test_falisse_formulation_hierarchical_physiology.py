@@ -4,9 +4,10 @@ That study is seed 000's hierarchical study on the lower level of
 ``studies/walking_falisse2019_formulation.toml`` (Falisse et al. 2019's cost, acceleration
 scales and pelvis-tilt bounds, the metabolic heat driven by the activations as in their code):
 a pattern search over the four weights from Falisse's own, minimising dev = dev_ja + dev_grf +
-dev_tq against ``tidy_falisse2019.csv``.  It converges after 121 evaluations (163 s on 2
-cores, 2026-12-24) at evaluation 107, w = [0.21875, 0.34375, 0.234375, 0.203125], dev 11.92
-(docs/physiology.md, "The metabolic rate's drive").  Its solution is stored
+dev_tq against ``tidy_falisse2019.csv``.  Solved to IPOPT's tol 1e-6 (the solver's default
+since 2026-12-24), it converges after 121 evaluations (339 s on 2 cores, beside another
+job, 2026-12-24) at evaluation 107, w = [0.21875, 0.34375, 0.234375, 0.203125], dev 11.93,
+the best it had at tol 1e-4 (11.92; docs/physiology.md, "The solver's tolerance").  Its solution is stored
 (``data/solutions/walking_hierarchical_falisse2019_formulation_best.npz``, exported from the
 study file with ``paretogait study export F.h5 --solution``; data/solutions/README.md says how
 to regenerate it) and this module solves the study's problem at its weights, warm-started
@@ -45,5 +46,5 @@ CASES = walking_cases({
 
 (test_the_stored_solution_is_the_study_s_best, test_the_warm_start_returns_to_the_stored_optimum,
  test_the_stored_optimum_is_converged,
- criteria) = stored_solution_tests(STUDY, SOLUTION, 107, [0.21875, 0.34375, 0.234375, 0.203125], 11.92)
+ criteria) = stored_solution_tests(STUDY, SOLUTION, 107, [0.21875, 0.34375, 0.234375, 0.203125], 11.93)
 test_every_walking_criterion_is_listed, test_walking_criterion = walking_criterion_tests(CASES)

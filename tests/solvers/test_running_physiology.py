@@ -59,15 +59,20 @@ RUNNING_CRITERIA = [
 ]
 
 
-def running_criterion_tests():
+def running_criterion_tests(missed: dict[str, str] | None = None):
     """The two tests of a module with a ``criteria`` fixture of a running prediction that meets
-    all five criteria: they are listed in order, and each holds.  Assign both to module names
-    starting with ``test_`` so that pytest collects them."""
+    the five criteria but those of ``missed`` (criterion -> the measured value: a strict xfail
+    unless it starts with "~"): they are listed in order, and each holds.  Assign both to module
+    names starting with ``test_`` so that pytest collects them."""
+    missed = dict(missed or {})
+    unknown = set(missed) - set(RUNNING_CRITERIA)
+    assert not unknown, f"not running criteria: {sorted(unknown)}"
 
     def test_every_running_criterion_is_listed(criteria) -> None:
         assert list(criteria) == RUNNING_CRITERIA
 
-    @pytest.mark.parametrize("criterion", RUNNING_CRITERIA)
+    @pytest.mark.parametrize("criterion", [
+        pytest.param(c, id=c, marks=criterion_marks(missed.get(c))) for c in RUNNING_CRITERIA])
     def test_running_criterion(criterion: str, criteria) -> None:
         ok, value = criteria[criterion]
         assert ok, f"{criterion}: {value}"
@@ -100,7 +105,7 @@ CASES = [
     ("running", "flight phase", None),
     ("running", "any impact peak lower than the active peak", None),
     ("running", "swing knee flexion >= 90 deg", "swing knee flexion 60.8 deg (humans ~105 deg)"),
-    ("running", "active GRF peak 2.2-3.0 BW in mid-stance", "one 3.13 BW peak at 6 % of the cycle (an impact)"),
+    ("running", "active GRF peak 2.2-3.0 BW in mid-stance", "one 3.27 BW peak at 5 % of the cycle (an impact)"),
     ("running", "half cycle not at a duration bound", "half cycle 0.250 s at its lower bound 0.25 s"),
     ("running_tcfs", "flight phase", None),
     ("running_tcfs", "any impact peak lower than the active peak", None),
