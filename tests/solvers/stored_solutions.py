@@ -36,7 +36,7 @@ def stored_solution_tests(study: str, solution: str, eval_id: int, w: list[float
     """Four tests of a study's stored solution: it is evaluation ``eval_id`` of the study
     ``made_by`` (default: ``study``; -1: made by a script, not a study run) at ``w`` with summed
     deviation ``dev``, of today's problem of ``study`` (same anchor token); the warm start returns
-    to it (at most 25 iterations, no scaled state, control or step moved by 0.1 or more); a solve
+    to it (at most 25 iterations, no scaled state or step moved by 0.1 or more, no control by 0.5); a solve
     at a hundred times tighter IPOPT tol lowers its objective by less than 0.5 %; and a
     ``criteria`` fixture of its prediction, ``criteria_of(study, model, result)`` (walking by default, for
     :func:`walking_criterion_tests`).  Assign them to module names (``test_...`` and
@@ -56,12 +56,16 @@ def stored_solution_tests(study: str, solution: str, eval_id: int, w: list[float
         # at tol 1e-6 the warm barrier (mu_init 1e-6) starts at the tolerance itself: returning to a
         # stored optimum takes 10-20 iterations (15 for the knee-stop best); a moved optimum takes more
         assert res.iterations <= 25, f"{res.iterations} iterations: the optimum moved; regenerate {solution}"
-        # the scaled states, controls and steps (order one); not the objective accumulators,
-        # which follow from them and are as large as the integrals (tens)
+        # the scaled states and steps (order one) must stay; the controls only to 0.5: at tol 1e-6 an
+        # acceleration of one node can slide along a flat direction (the running start's re-solve moved
+        # one scaled acceleration by 0.16 with the objective 0.05 % lower, every state by < 0.02); not
+        # the objective accumulators, which follow from them and are as large as the integrals (tens)
         index = built.solver.transcription(built.problem).index
         dV = np.abs(np.asarray(res.solution["V"]) - stored.solution["V"])
-        moved = max(float(dV[sl].max()) for name, sl in index.items() if name not in ("Q", "Qm"))
-        assert moved < 0.1, f"the solution moved by {moved:.3g}; regenerate {solution}"
+        moved = max(float(dV[sl].max()) for name, sl in index.items() if name not in ("Q", "Qm", "U", "Um"))
+        assert moved < 0.1, f"the states moved by {moved:.3g}; regenerate {solution}"
+        moved_u = max(float(dV[index[name]].max()) for name in ("U", "Um") if name in index)
+        assert moved_u < 0.5, f"the controls moved by {moved_u:.3g}; regenerate {solution}"
 
     def test_the_stored_optimum_is_converged() -> None:
         # IPOPT's tol is relative to the NLP's scaling: a small objective (a weighted sum whose

@@ -3,20 +3,21 @@
 That study is the lower level of ``studies/running_toes_compliant_falisse_sole.toml`` (toes,
 compliant tendons, the Falisse 2019 foot, the sole level at -4 deg; 3.5 m/s, the four seed
 objectives at equal weights, weighted Chebyshev, at that study's solved anchors) solved from a
-stored local optimum of the same problem, ``data/solutions/running_toes_compliant_falisse_sole_swing_start.npz``:
+stored solution of the same problem, ``data/solutions/running_toes_compliant_falisse_sole_swing_start.npz``:
 the equal-weight problem solved with the knee held within +-1 SD of Hamner 3 m/s at 55-85 % of the
 cycle, then again without that bound from there (``tests/benchmarks/corridor_diagnostic.py
-... --window 55,85 --release --solution``; data/solutions/README.md).  The free problem stays there:
-a local optimum with a 94.5 deg swing knee, its NLP objective 6.8 % above the optimum that the
-reference guess reaches (75.5 deg, ``test_running_physiology.py``'s ``running_tcfs`` cases).
+... --window 55,85 --release --solution``; data/solutions/README.md).  Solved to IPOPT's tol 1e-6
+(the solver's default since 2026-12-24) the release does not keep the data's swing knee: it ends
+at a 73.4 deg swing knee, NLP objective 0.0397, below the reference guess's optimum (0.0468).  The
+deep-swing-knee "local optimum" stored before (94.5 deg, all five criteria) was a point 29 %
+above its optimum where IPOPT stopped at tol 1e-4 (docs/collocation.md, "Tolerance").
 
 What is asserted: the file is a solution of today's problem (same anchor token) at equal weights
-with the deviations it was stored with (dev_ja 2.06, dev_grf 2.30 against Hamner 3 m/s); IPOPT
-returns to it in a few iterations (0 when it was stored) without moving it, so it is an optimum of
-today's code; and its prediction meets all five running criteria against Hamner 4 m/s: flight
-(34 % of the cycle), swing knee flexion 94.5 deg, one 2.62 BW vertical-GRF peak at 9 % of the
-cycle (27 % of stance, past the 25 % where mid-stance begins: the narrowest margin), no higher
-impact peak, half cycle 0.274 s within [0.25, 0.45].
+with the deviations it was stored with (dev_ja 2.09, dev_grf 1.21 against Hamner 3 m/s); IPOPT
+returns to it without moving it and a tighter tol does not lower it, so it is an optimum of
+today's code; and its prediction against Hamner 4 m/s: flight (20 % of the cycle), no higher
+impact peak and the half cycle (0.260 s within [0.25, 0.45]) hold; the swing knee flexion (73.4
+deg) and the active GRF peak (one 2.19 BW peak at 13 % of the cycle) are strict xfails.
 
 Slow: builds the study's problem (its derivatives are compiled once per machine and cached).
 """
@@ -34,8 +35,11 @@ SOLUTION = "running_toes_compliant_falisse_sole_swing_start.npz"
 
 (test_the_stored_solution_is_the_study_s_best, test_the_warm_start_returns_to_the_stored_optimum,
  test_the_stored_optimum_is_converged,
- criteria) = stored_solution_tests(STUDY, SOLUTION, -1, [0.25, 0.25, 0.25, 0.25], 4.36,
+ criteria) = stored_solution_tests(STUDY, SOLUTION, -1, [0.25, 0.25, 0.25, 0.25], 3.30,
                                    made_by="running_toes_compliant_falisse_sole.toml",
                                    criteria_of=running_criteria_of)
 
-test_every_running_criterion_is_listed, test_running_criterion = running_criterion_tests()
+test_every_running_criterion_is_listed, test_running_criterion = running_criterion_tests({
+    "swing knee flexion >= 90 deg": "swing knee flexion 73.4 deg",
+    "active GRF peak 2.2-3.0 BW in mid-stance": "one 2.19 BW peak at 13 % of the cycle",
+})
