@@ -230,9 +230,10 @@ def main() -> int:
         return 1
     if "objective" in res.info:
         print(f"  NLP objective {res.info['objective']:.6g}")
-    for start in res.info.get("starts", []):  # a multi-start ([solver] starts)
-        print(f"  start {start['start']}: {start['status']}, {start['iterations']} iterations, "
-              f"NLP objective {start['objective']}")
+    starts = list(built.solver.starts or [])
+    for i, kind in enumerate(starts if "start" in res.info else []):  # a multi-start ([solver] starts)
+        print(f"  start {i} ({kind}): {res.info[f'start_{i}_iterations']:.0f} iterations, "
+              f"NLP objective {res.info[f'start_{i}_objective']:.6g}" + ("  (kept)" if i == res.info["start"] else ""))
     report(args, spec, built, res)
     save_solution(args, spec, built, w, res)
     return 0

@@ -5,6 +5,7 @@ Slow: a coarse (N = 25) walking problem, three to four solves.
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from paretogait_plugins.solvers.collocation import Collocation
 
@@ -47,19 +48,28 @@ def solves(falisse):
 def test_every_start_is_solved_and_the_lowest_objective_is_kept(solves) -> None:
     single, multi = solves
     assert single.state == multi.state == "COMPLETE"
-    starts = multi.info["starts"]
-    assert [s["start"] for s in starts] == ["reference", "corridor"]
-    done = [s for s in starts if s["objective"] is not None]
-    assert done, starts
-    best = min(done, key=lambda s: s["objective"])
-    assert multi.info["start"] == best["start"]
-    assert multi.info["objective"] == pytest.approx(best["objective"], rel=1e-12)
+    info = multi.info
+    objective = [info["start_0_objective"], info["start_1_objective"]]
+    assert "start_2_objective" not in info
+    done = [i for i, f in enumerate(objective) if np.isfinite(f)]
+    assert done, objective
+    best = min(done, key=lambda i: objective[i])
+    assert info["start"] == best
+    assert info["objective"] == pytest.approx(objective[best], rel=1e-12)
     # the first start is the single-start solve (the same NLP, the same guess): the multi-start is never worse
-    assert starts[0]["objective"] == pytest.approx(single.info["objective"], rel=1e-9)
-    assert multi.info["objective"] <= single.info["objective"] * (1 + 1e-12)
+    assert objective[0] == pytest.approx(single.info["objective"], rel=1e-9)
+    assert info["objective"] <= single.info["objective"] * (1 + 1e-12)
     # the corridor start counts both of its solves (held, then released)
-    assert starts[1]["iterations"] > 0
-    assert "starts" not in single.info
+    assert info["start_1_iterations"] > 0
+    assert "start" not in single.info
+
+
+def test_a_multi_start_result_can_be_stored(solves) -> None:
+    from paretogait.storage import _check_info
+
+    _, multi = solves
+    stored = _check_info(multi.info)  # what a study writes; raises on a value that is not a number
+    assert stored["start"] == multi.info["start"]
 
 
 def test_a_corridor_start_needs_its_quantities_and_the_reference() -> None:

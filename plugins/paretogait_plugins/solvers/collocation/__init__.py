@@ -75,8 +75,10 @@ class Collocation(Solver):
       prediction from a tracking solution).  ``None`` (default): the one
       ``guess``.  Warm starts (a study's later solves) use their warm start
       only; one that fails is solved once more from the same point, cold (the
-      adaptive barrier, no multipliers).  ``info["starts"]`` lists each
-      start's objective.
+      adaptive barrier, no multipliers; ``info["cold_fallback"]`` 1).  With
+      several starts ``info["start"]`` is the index of the kept one in
+      ``starts``, ``info["start_<i>_objective"]`` (NaN: failed) and
+      ``info["start_<i>_iterations"]`` each start's.
     * ``corridor_quantities``: the reference quantities (joint angles the
       model maps) that a ``"corridor"`` start holds, e.g.
       ``["hip_flexion", "knee_angle", "ankle_angle"]``; ``corridor_sd``
@@ -337,7 +339,7 @@ class Collocation(Solver):
         if warm and np.asarray(sol_in.get("lam_g", [])).size == tr.lbg.size:
             multipliers = (np.asarray(sol_in["lam_g"], dtype=float), np.asarray(sol_in["lam_x"], dtype=float))
         tried: list[dict[str, Any]] = []
-        best = None
+        best, best_index = None, 0
         for kind, x0 in zip(kinds, x0s):
             if kind == "corridor":
                 run = self._corridor_start(problem, built, tr, x0, p, w, n)
@@ -346,7 +348,7 @@ class Collocation(Solver):
             tried.append({"start": kind, "status": run["status"], "iterations": run["iterations"],
                           "objective": run["f"] if run["ok"] else None})
             if run["ok"] and (best is None or run["f"] < best[1]["f"]):
-                best = (kind, run)
+                best, best_index = (kind, run), len(tried) - 1
         if best is None and warm:
             # a warm solve that fails (e.g. creeps to max_iter with the barrier held small) gets
             # one cold solve from the same point: the adaptive barrier, no multipliers
@@ -374,8 +376,12 @@ class Collocation(Solver):
         if warm and len(tried) > 1:
             info["cold_fallback"] = 1.0  # the warm solve failed; this is the cold solve from its point
         elif len(tried) > 1:
-            info["start"] = kind
-            info["starts"] = tried
+            # numbers only, so that a study stores them: the kept start's index in ``starts``,
+            # and each start's NLP objective (NaN when it failed) and iterations
+            info["start"] = float(best_index)
+            for i, t in enumerate(tried):
+                info[f"start_{i}_objective"] = float("nan") if t["objective"] is None else float(t["objective"])
+                info[f"start_{i}_iterations"] = float(t["iterations"])
         return SolveResult(
             state="COMPLETE", F=J, status=status, iterations=iters, trajectory=traj,
             solution={"V": V, "lam_g": np.asarray(sol["lam_g"]).ravel(),
