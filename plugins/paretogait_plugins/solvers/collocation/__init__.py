@@ -345,25 +345,24 @@ class Collocation(Solver):
                 run = self._corridor_start(problem, built, tr, x0, p, w, n)
             else:
                 run = self._ipopt(built, tr, x0, p, w, n, multipliers=multipliers)
-            tried.append({"start": kind, "status": run["status"], "iterations": run["iterations"],
+            tried.append({"status": run["status"], "iterations": run["iterations"],
                           "objective": run["f"] if run["ok"] else None})
-            if run["ok"] and (best is None or run["f"] < best[1]["f"]):
-                best, best_index = (kind, run), len(tried) - 1
+            if run["ok"] and (best is None or run["f"] < best["f"]):
+                best, best_index = run, len(tried) - 1
         if best is None and warm:
             # a warm solve that fails (e.g. creeps to max_iter with the barrier held small) gets
             # one cold solve from the same point: the adaptive barrier, no multipliers
             run = self._ipopt(built, tr, x0s[0], p, w, n)
-            tried.append({"start": "cold from the warm point", "status": run["status"],
-                          "iterations": run["iterations"], "objective": run["f"] if run["ok"] else None})
-            if run["ok"]:
-                best = ("cold from the warm point", run)
+            tried.append({"status": run["status"], "iterations": run["iterations"], "objective": None})
+            best = run if run["ok"] else None
         if best is None:
             first = tried[0]
             return SolveResult.failed(f"IPOPT: {first['status']}", status=first["status"],
                                       iterations=sum(t["iterations"] for t in tried))
-        kind, run = best
-        sol, V, status, run_iters = run["sol"], run["V"], run["status"], run["iterations"]
-        iters = sum(t["iterations"] for t in tried) if warm else run_iters
+        run = best
+        sol, V, status = run["sol"], run["V"], run["status"]
+        # a warm solve counts the failed warm run before its cold retry
+        iters = sum(t["iterations"] for t in tried) if warm else run["iterations"]
         parts = tr.unpack(V)
         J = np.asarray(tr.J_function(V, p)).ravel()
         traj, events = build_trajectory(problem.model, tr.fn, parts["X"], parts["U"],
