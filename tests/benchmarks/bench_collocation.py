@@ -3,6 +3,7 @@
     taskset -c 1 env OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
         python tests/benchmarks/bench_collocation.py [--mesh-intervals 50] [--delta 0.1] \\
         [--utopia ... --nadir ...] [--no-cache | --cache-dir DIR]
+        [--ipopt NAME=VALUE ...] [--ipopt-warm NAME=VALUE ...]
 
 Prints, for the study's walking problem (``studies/walking_collocation.toml``),
 wall and CPU time (``time.process_time``; IPOPT's from CasADi's own
@@ -271,8 +272,11 @@ def cold_and_warm(label: str, study: Path, overrides: dict[str, Any], norm: Any,
     return fig, warm.state == "COMPLETE"
 
 
-def _patch_ipopt(pairs: list[str], ap: argparse.ArgumentParser) -> None:
-    """Add IPOPT options to the solver's cold ``nlpsol`` instance (an experiment, not a setting)."""
+def _patch_ipopt(pairs: list[str], ap: argparse.ArgumentParser, instance: str = "collocation") -> None:
+    """Add IPOPT options to one of the solver's ``nlpsol`` instances (an experiment, not a setting).
+
+    ``instance``: ``"collocation"`` (the cold solves) or ``"collocation_warm"`` (the warm ones).
+    """
     import casadi as ca
 
     extra: dict[str, Any] = {}
@@ -291,12 +295,12 @@ def _patch_ipopt(pairs: list[str], ap: argparse.ArgumentParser) -> None:
     original = ca.nlpsol
 
     def nlpsol(name: str, plugin: str, nlp: Any, opts: dict[str, Any]) -> Any:
-        if name == "collocation":
+        if name == instance:
             opts = {**opts, **extra}
         return original(name, plugin, nlp, opts)
 
     ca.nlpsol = nlpsol
-    print(f"extra IPOPT options of the cold solves: {extra}")
+    print(f"extra IPOPT options of the {'warm' if instance.endswith('warm') else 'cold'} solves: {extra}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -320,11 +324,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--ipopt", action="append", default=[], metavar="NAME=VALUE",
                     help="extra IPOPT option of the cold solves (repeatable), e.g. bound_push=1e-3: "
                          "the iteration experiments of docs/collocation.md")
+    ap.add_argument("--ipopt-warm", action="append", default=[], metavar="NAME=VALUE",
+                    help="extra IPOPT option of the warm re-solves (repeatable), e.g. mu_init=1e-8")
     ap.add_argument("--no-cache", action="store_true",
                     help="no persistent cache: one cold solve, derivatives on CasADi's VM")
     args = ap.parse_args(argv)
     if args.ipopt:
         _patch_ipopt(args.ipopt, ap)
+    if args.ipopt_warm:
+        _patch_ipopt(args.ipopt_warm, ap, "collocation_warm")
 
     import tempfile
 

@@ -484,7 +484,7 @@ def test_plugin_rules(model: Gait2D) -> None:
         "body_mass": 75.0, "height": 1.75, "parameter_file": None, "name_prefix": "", "toes": model.toes,
         "tendons": model.tendons,
         "contact": model.contact, "foot_flat_angle": model.foot_flat_angle, "knee_stop": model.knee_stop,
-        "pelvis_tilt_range": None, "metabolic_drive": "excitation",
+        "knee_stop_stiffness": None, "pelvis_tilt_range": None, "metabolic_drive": "excitation",
     }
     assert model.capabilities == frozenset({"casadi", "mujoco"})
 

@@ -71,6 +71,9 @@ from . import metabolics as _metabolics
 from . import muscles as _muscles
 from .skeleton import Kinematics, inverse_dynamics_expr, station_jacobian
 
+#: rad: the smoothing of the knee stop's limit torque, ``0.5 (x + sqrt(x^2 + eps^2))`` for max(x, 0)
+STOP_SMOOTHING = 0.01
+
 if TYPE_CHECKING:  # pragma: no cover
     from .parameters import Parameters
 
@@ -354,6 +357,11 @@ def build_casadi_view(params: Parameters) -> CasadiView:
         torque = k[0] * ca.exp(k[1] * (q[i] - th[1])) + k[2] * ca.exp(k[3] * (q[i] - th[0])) - d * qdot[i]
         if spec.get("stiffness"):  # linear spring about 0 (the toes variant's MTP joint)
             torque = torque - spec["stiffness"] * q[i]
+        if "stop" in spec:  # a limit torque from the stop angle on (the knee stop; README, "Knee stop")
+            q_stop, k_stop = spec["stop"]
+            over = q[i] - q_stop
+            # a smooth max(over, 0): within 0.1 deg of it from 2 deg on either side of the stop
+            torque = torque - k_stop * 0.5 * (over + ca.sqrt(over**2 + STOP_SMOOTHING**2))
         tp.append(torque)
     tau_passive = ca.vertcat(*tp)
     F["passive_torques"] = ca.Function("passive_torques", [q, qdot], [tau_passive], ["q", "qdot"], ["tau_passive"])

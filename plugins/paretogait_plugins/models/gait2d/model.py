@@ -140,6 +140,13 @@ class Gait2D(GaitModel):
       manual, SCONE's H0918 model and Geyer's reflex model (README, "Knee
       stop").  ``None`` (default): the file's range, the model as before, bit
       for bit.
+    * ``knee_stop_stiffness`` (N m/rad, with ``knee_stop``): the stop as a
+      limit torque instead of a bound: ``-k max(q - knee_stop, 0)`` (smoothed)
+      added to the knee's passive torque, the file's range left as it is, so
+      that resting on the stop is a passive torque the ``passive_torque``
+      objective sees.  ``114.6`` is SCONE H0918's CoordinateLimitForce
+      (2 N m/deg from 5 deg flexion; README, "Knee stop").  ``None``
+      (default): the stop is the range bound.
     * ``pelvis_tilt_range`` (deg, ``[lower, upper]``, positive = posterior):
       the bounds of the pelvis tilt, replacing the parameter file's
       ``[gait] pelvis_tilt_range`` (+-30 deg): the collocation bounds on the
@@ -191,6 +198,7 @@ class Gait2D(GaitModel):
         contact: str = "default",
         foot_flat_angle: float | None = None,
         knee_stop: float | None = None,
+        knee_stop_stiffness: float | None = None,
         pelvis_tilt_range: list[float] | None = None,
         metabolic_drive: Literal["excitation", "activation"] = "excitation",
     ) -> None:
@@ -203,6 +211,7 @@ class Gait2D(GaitModel):
         self.contact = contact
         self.foot_flat_angle = foot_flat_angle
         self.knee_stop = knee_stop
+        self.knee_stop_stiffness = knee_stop_stiffness
         self.pelvis_tilt_range = pelvis_tilt_range
         self.metabolic_drive = metabolic_drive
 
@@ -223,7 +232,7 @@ class Gait2D(GaitModel):
                 self.parameter_path(), body_mass=self.body_mass, height=self.height, prefix=self.name_prefix,
                 toes=self.toes, tendons=self.tendons, contact=self.contact,
                 foot_flat_angle=self.foot_flat_angle, knee_stop=self.knee_stop,
-                metabolic_drive=self.metabolic_drive,
+                knee_stop_stiffness=self.knee_stop_stiffness, metabolic_drive=self.metabolic_drive,
             )
         return self.params_
 

@@ -326,6 +326,7 @@ def load_parameters(
     path: str | Path, *, body_mass: float, height: float, prefix: str = "", toes: bool = False,
     tendons: str = "rigid", contact: str = "default", foot_flat_angle: float | None = None,
     knee_stop: float | None = None, metabolic_drive: str = "excitation",
+    knee_stop_stiffness: float | None = None,
 ) -> Parameters:
     """Read the parameter file at ``path`` and scale it to the subject (names with ``prefix``).
 
@@ -341,6 +342,9 @@ def load_parameters(
     ``knee_stop`` (deg, knee flexion negative): the knees' extension limit, which
     replaces the upper bound of the file's knee range (both views: the
     collocation bound and the MuJoCo joint limit); ``None``: the file's range.
+    ``knee_stop_stiffness`` (N m/rad, with ``knee_stop``): the stop as a limit torque
+    instead of a bound, ``-k * smax(q - q_stop)`` in the knee's passive torque (the
+    file's range stays); ``None``: the bound.
     ``metabolic_drive``: ``"excitation"`` (Bhargava et al. 2004's u) or ``"activation"`` (Falisse
     et al. 2019's code), the signal of the metabolic rate's activation and maintenance heat.
     """
@@ -363,6 +367,14 @@ def load_parameters(
             and -30.0 <= knee_stop <= 10.0):
         raise InputError(f"The 'knee_stop' parameter of gait2d must be a number of degrees in [-30, 10] "
                          f"(knee flexion negative); got {knee_stop!r}")
+    if knee_stop_stiffness is not None:
+        if knee_stop is None:
+            raise InputError("The 'knee_stop_stiffness' parameter of gait2d needs 'knee_stop' (the angle "
+                             "where the limit torque starts)")
+        if not (isinstance(knee_stop_stiffness, (int, float)) and not isinstance(knee_stop_stiffness, bool)
+                and math.isfinite(knee_stop_stiffness) and 0.0 < knee_stop_stiffness <= 1e5):
+            raise InputError(f"The 'knee_stop_stiffness' parameter of gait2d must be a number of N m/rad "
+                             f"in (0, 1e5]; got {knee_stop_stiffness!r}")
     for what, value in (("body_mass", body_mass), ("height", height)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
             raise InputError(f"The {what!r} parameter of gait2d must be > 0; got {value!r}")
@@ -376,7 +388,8 @@ def load_parameters(
     try:
         P = _build(raw, float(body_mass), float(height), str(path), toes=toes, contact=contact,
                    foot_flat_angle=None if foot_flat_angle is None else float(foot_flat_angle),
-                   knee_stop=None if knee_stop is None else float(knee_stop))
+                   knee_stop=None if knee_stop is None else float(knee_stop),
+                   knee_stop_stiffness=None if knee_stop_stiffness is None else float(knee_stop_stiffness))
         if tendons == "compliant":
             P = _compliant_tendons(P, raw["tendons"])
         P.metabolic_drive = metabolic_drive
@@ -387,7 +400,7 @@ def load_parameters(
 
 def _build(raw: dict[str, Any], M: float, H: float, source: str, *, toes: bool = False,
            contact: str = "default", foot_flat_angle: float | None = None,
-           knee_stop: float | None = None) -> Parameters:
+           knee_stop: float | None = None, knee_stop_stiffness: float | None = None) -> Parameters:
     coordinates = coordinates_for(toes=toes)
     seg = raw["segments"]
     moco = raw["moco"]
@@ -575,7 +588,8 @@ def _build(raw: dict[str, Any], M: float, H: float, source: str, *, toes: bool =
     for c in coordinates:
         entry = coord_entry(c)
         lo, hi = (float(v) for v in entry["range"])
-        if knee_stop is not None and c.rsplit("_", 1)[0] == "knee_angle":
+        is_knee = knee_stop is not None and c.rsplit("_", 1)[0] == "knee_angle"
+        if is_knee and knee_stop_stiffness is None:
             hi = math.radians(knee_stop)  # the knee's extension limit (model option; README, "Knee stop")
         if not lo < hi:
             raise InputError(f"gait2d: range of {c!r} must be [lower, upper] with lower < upper")
@@ -592,6 +606,10 @@ def _build(raw: dict[str, Any], M: float, H: float, source: str, *, toes: bool =
                 # the forward view applies this joint's linear stiffness and damping as MuJoCo
                 # joint stiffness/damping (damping integrated implicitly), not through forward_forces
                 passive[c]["forward_joint_passive"] = True
+        if is_knee and knee_stop_stiffness is not None:
+            # the stop as a limit torque from knee_stop on (README, "Knee stop")
+            passive.setdefault(c, {"k": (0.0, 0.0, 0.0, 0.0), "theta": (0.0, 0.0), "damping": 0.0})
+            passive[c]["stop"] = (math.radians(knee_stop), float(knee_stop_stiffness))
 
     # ---------------------------------------------------------- actuators
     actuators: list[TorqueActuator] = []
