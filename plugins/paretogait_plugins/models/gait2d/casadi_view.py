@@ -360,7 +360,7 @@ def build_casadi_view(params: Parameters) -> CasadiView:
         if "stop" in spec:  # a limit torque from the stop angle on (the knee stop; README, "Knee stop")
             q_stop, k_stop = spec["stop"]
             over = q[i] - q_stop
-            # a smooth max(over, 0): within 0.1 deg of it from 2 deg on either side of the stop
+            # a smooth max(over, 0): within 0.05 deg of it from 2 deg on either side of the stop (README)
             torque = torque - k_stop * 0.5 * (over + ca.sqrt(over**2 + STOP_SMOOTHING**2))
         tp.append(torque)
     tau_passive = ca.vertcat(*tp)
