@@ -1,6 +1,6 @@
 """Fit the MuJoCo contact of a gait2d contact model to its CasADi contact law (run on demand).
 
-    python tests/benchmarks/calibrate_mujoco_contact.py [falisse2019]
+    python tests/benchmarks/calibrate_mujoco_contact.py [falisse2019 | falisse2019_stiff]
 
 The CasADi view's smooth Hunt-Crossley sphere (``contact.py``) carries, at
 depth ``r`` and rest, ``F_H(r)``; MuJoCo's soft contact, with the calibrated
@@ -14,8 +14,11 @@ the ground alike in both views: the least mean RMS difference (BW) of the two
 vertical-GRF curves over the 0.25 s after each touch-down (both aligned where
 the force first exceeds 0.5 BW).  The Hunt-Crossley damping grows with the
 force, MuJoCo's does not: no single value matches both the impact peak and the
-rebound; the RMS choice keeps the body from bouncing off, and MuJoCo's impact
-peak then stays about 25 % below the CasADi one (printed).  Prints the
+rebound.  Where the RMS choice lets the body bounce off (the least GRF after the
+peak below 0.4 BW in a drop; the stiff law of ``falisse2019_stiff``), the damping
+is raised to the least value that keeps it on (bisection).  For ``falisse2019``
+the RMS choice keeps it on, and MuJoCo's impact peak stays about 25 % below the
+CasADi one (printed).  Prints the
 ``[contact_models.<name>.mujoco]`` lines and both views' forces.  The two views
 are compared in ``tests/models/test_gait2d_contact.py``.
 """
@@ -30,6 +33,7 @@ from scipy.optimize import least_squares, minimize_scalar
 
 DROPS = (0.005, 0.010, 0.020)  # m: drop heights at which the damping is matched
 DEPTHS = np.linspace(0.002, 0.025, 100)
+LEAST_AFTER_PEAK = 0.4  # BW: the least vertical GRF after a drop's impact peak that counts as staying on
 
 
 def hertz(r: np.ndarray, p: dict[str, float], radius: float) -> np.ndarray:
@@ -86,12 +90,33 @@ def standing_depth(name: str) -> float:
     return casadi_rest_depth(model, flat_stance(model))
 
 
+def no_bounce_damping(name: str, lines: dict[str, Any], low: float, high: float = 15000.0) -> float:
+    """The least damping (N s/m, >= ``low``) at which the MuJoCo body stays on the ground after every drop.
+
+    Staying on: the least vertical GRF after the impact peak at least ``LEAST_AFTER_PEAK`` BW
+    (the CasADi view's is 0.5-0.7 BW).  With a stiff law (falisse2019_stiff) the least-RMS damping
+    lets the body bounce off from 10 and 20 mm; for falisse2019 it does not, and this returns ``low``.
+    """
+    def on_ground(damping: float) -> bool:
+        return min(f["least_mujoco"] for f in drop_figures(name, {**lines, "damping": damping}, DROPS)) \
+            >= LEAST_AFTER_PEAK
+
+    if on_ground(low):
+        return low
+    if not on_ground(high):
+        raise SystemExit(f"no damping up to {high} N s/m keeps the MuJoCo body on the ground")
+    while high - low > 20.0:  # bisection: more damping, less rebound
+        mid = 0.5 * (low + high)
+        low, high = (low, mid) if on_ground(mid) else (mid, high)
+    return high
+
+
 def main() -> int:
     from paretogait_plugins.models.gait2d.model import default_parameter_file
-    from paretogait_plugins.models.gait2d.parameters import read_toml
+    from paretogait_plugins.models.gait2d.parameters import contact_model_spec, read_toml
 
     name = sys.argv[1] if len(sys.argv) > 1 else "falisse2019"
-    spec = read_toml(default_parameter_file())["contact_models"][name]
+    spec = contact_model_spec(read_toml(default_parameter_file()), name)
     radii = {float(s["radius"]) for s in spec["spheres"].values()}
     if len(radii) != 1:
         raise SystemExit("one MuJoCo calibration per contact model: its spheres must share one radius")
@@ -105,7 +130,7 @@ def main() -> int:
         return float(np.mean([f["rms"] for f in drop_figures(name, {**lines, "damping": damping}, DROPS)]))
 
     best = minimize_scalar(mismatch, bounds=(200.0, 15000.0), method="bounded", options={"xatol": 20.0})
-    lines["damping"] = round(float(best.x), 1)
+    lines["damping"] = round(max(float(best.x), no_bounce_damping(name, lines, float(best.x))), 1)
     # friction: MuJoCo resists slow slip by damping * impratio * imp / (1 - imp) per sphere, the CasADi law by
     # F_N ((mu_d + 2 (mu_s - mu_d)) / v_t + mu_v); equal at the standing sinkage of the rigid body
     r_stand = standing_depth(name)

@@ -44,6 +44,7 @@ VARIANTS = {"toes": {"toes": True}, "compliant": {"tendons": "compliant"},
             "toes-compliant": {"toes": True, "tendons": "compliant"},
             "falisse2019": {"contact": "falisse2019"},
             "compliant-falisse2019": {"tendons": "compliant", "contact": "falisse2019"},
+            "toes-compliant-falisse2019-stiff": {"toes": True, "tendons": "compliant", "contact": "falisse2019_stiff"},
             "sole-4": {"foot_flat_angle": -4.0}, "knee-stop-5": {"knee_stop": -5.0},
             "compliant-falisse2019-sole-4": {"tendons": "compliant", "contact": "falisse2019", "foot_flat_angle": -4.0}}
 

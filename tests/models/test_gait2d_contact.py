@@ -35,6 +35,20 @@ def stance(fal: Gait2D) -> np.ndarray:
     return flat_stance(fal)
 
 
+#: the calibrated contact models, with their measured standing sinkage (m; rigid flat-footed body, 62 kg)
+#: bounds and the drop-test tolerances stated in the parameter file (RMS difference, BW; MuJoCo's least GRF
+#: after the peak, BW: the calibration keeps it >= 0.4 with the stiff law)
+CALIBRATED = {"falisse2019": {"depth": (0.005, 0.016), "drop_rms": 0.45, "least_mujoco": 0.4},
+              "falisse2019_stiff": {"depth": (0.0015, 0.006), "drop_rms": 0.70, "least_mujoco": 0.35}}
+
+
+@pytest.fixture(scope="module", params=list(CALIBRATED))
+def calibrated(request) -> tuple[Gait2D, np.ndarray, dict]:
+    """(the studies' subject on a calibrated contact model, its flat stance, its tolerances)."""
+    model = Gait2D(body_mass=62.0, height=1.70, contact=request.param)
+    return model, flat_stance(model), CALIBRATED[request.param]
+
+
 def test_the_default_contact_is_the_model_as_before() -> None:
     a, b = Gait2D(), Gait2D(contact="default")
     assert a.mjcf() == b.mjcf()
@@ -69,6 +83,46 @@ def test_falisse2019_spheres_and_law_are_the_cited_ones(fal: Gait2D) -> None:
     for name, s in raw["contact_models"]["falisse2019"]["spheres"].items():
         loc = np.array(s.get("location_moco", np.add(s.get("location_toes_moco", [0, 0]), raw["toes"]["mtp_in_calcn"])))
         assert loc[1] - s["radius"] == pytest.approx(heel[1] + slope * (loc[0] - heel[0]), abs=1e-12), name
+
+
+def test_the_stiff_model_is_the_falisse_foot_with_2d_gait_osims_stiffness(fal: Gait2D) -> None:
+    """falisse2019_stiff: the same spheres (spheres_from), E = 3 067 776 N/m^2 of 2D_gait.osim, the rest of the law
+    alike, and a Hertz force (4/3) k^(3/2) sqrt(R) d^(3/2), k = E^(2/3)/2, that is E / 1e6 = 3.07 times as large."""
+    stiff = Gait2D(body_mass=62.0, height=1.70, contact="falisse2019_stiff")
+    P, F = stiff.parameters(), fal.parameters()
+    assert P.spheres == F.spheres and P.bodies == F.bodies
+    assert P.contact["stiffness"] == 3067776.0
+    assert {k: v for k, v in P.contact.items() if k != "stiffness"} == \
+        {k: v for k, v in F.contact.items() if k != "stiffness"}
+    assert P.mujoco["stiffness"] != F.mujoco["stiffness"]  # its own MuJoCo calibration
+    # the CasADi law: at 1 cm depth and rest one sphere carries 3.07 times the soft one's force
+    forces = []
+    for model in (fal, stiff):
+        view = model.casadi_view()
+        q = flat_stance(model)
+        depth0 = float(np.min(np.asarray(view.contact(q, np.zeros(view.nq))[4])))
+        q[1] -= 0.01 + depth0  # every sphere 1 cm below the floor (the flat foot)
+        _f, grf_r, _grf_l, _tau, depth, _pt = view.contact(q, np.zeros(view.nq))
+        np.testing.assert_allclose(np.asarray(depth).ravel(), 0.01, atol=1e-6)
+        forces.append(float(grf_r[1]))
+    assert forces[1] / forces[0] == pytest.approx(3.067776, rel=1e-3)
+
+
+def test_spheres_from_is_checked(tmp_path) -> None:
+    from paretogait_plugins.models.gait2d.model import default_parameter_file
+
+    text = default_parameter_file().read_text()
+    marker = 'spheres_from = "falisse2019"'
+    assert marker in text
+    for replacement, message in (('spheres_from = "falisse2019_stiff"', "must name another contact model"),
+                                 ('spheres_from = "moco"', "must name another contact model"),
+                                 ("", "gives neither 'spheres' nor 'spheres_from'"),
+                                 (marker + "\n[contact_models.falisse2019_stiff.spheres.s1]\n"
+                                  "location_moco = [0.0, 0.0]\nradius = 0.03", "either 'spheres' or 'spheres_from'")):
+        bad = tmp_path / "p.toml"
+        bad.write_text(text.replace(marker, replacement))
+        with pytest.raises(InputError, match=message):
+            Gait2D(contact="falisse2019_stiff", parameter_file=str(bad)).parameters()
 
 
 def test_the_foot_segment_does_not_change_with_the_contact(gait2d, fal: Gait2D) -> None:
@@ -123,17 +177,20 @@ def test_a_contact_model_needs_every_law_entry(tmp_path) -> None:
 
 # ------------------------------------------------------------- the two views
 @pytest.mark.parametrize("load", [0.0, 0.5, 1.0, 2.0])
-def test_both_views_sink_equally_under_a_load(fal: Gait2D, stance: np.ndarray, load: float) -> None:
+def test_both_views_sink_equally_under_a_load(calibrated, load: float) -> None:
     """The force-depth relation at rest: the flat-footed body under (1 + load) body weights."""
+    fal, stance, tol = calibrated
     casadi = casadi_rest_depth(fal, stance, load)
     mj, speed = mujoco_rest_depth(fal, stance, load)
     assert speed < 1e-4, "MuJoCo body not at rest"
-    assert 0.005 < casadi < 0.016
-    assert mj == pytest.approx(casadi, rel=0.01), (mj, casadi)
+    assert tol["depth"][0] < casadi < tol["depth"][1] * (1.0 + load) ** (2.0 / 3.0)
+    # within 1 % where the MuJoCo fit is within 0.3 %; at the stiff law's standing 2.3 mm the fit is 4 % low
+    assert mj == pytest.approx(casadi, rel=0.01 if casadi > 0.004 else 0.03), (mj, casadi)
 
 
-def test_each_view_stands_on_the_falisse_foot(fal: Gait2D, stance: np.ndarray) -> None:
+def test_each_view_stands_on_the_falisse_foot(calibrated) -> None:
     """Standing: 1 BW carried at rest with every sphere of both feet loaded, equally in both views."""
+    fal, stance, _tol = calibrated
     P = fal.parameters()
     view = fal.casadi_view()
     q = stance.copy()
@@ -141,7 +198,7 @@ def test_each_view_stands_on_the_falisse_foot(fal: Gait2D, stance: np.ndarray) -
     _f, grf_r, grf_l, _tau, depth, _pt = view.contact(q, np.zeros(view.nq))
     assert float(grf_r[1] + grf_l[1]) == pytest.approx(fal.weight, rel=1e-9)
     assert float(grf_r[1]) == pytest.approx(float(grf_l[1]), rel=1e-9)
-    assert np.all(np.asarray(depth) > 0.005)
+    assert np.all(np.asarray(depth) > 0.001)
     # MuJoCo: the unrestrained rigid body (x and tilt free) comes to rest at the same sinkage
     locked = {name: float(stance[i]) for i, name in enumerate(P.coordinates) if name not in P.base_coordinates}
     mv = fal.mujoco_view(locked=locked)
@@ -154,29 +211,33 @@ def test_each_view_stands_on_the_falisse_foot(fal: Gait2D, stance: np.ndarray) -
     assert (cf["grf_r"][1] + cf["grf_l"][1]) / fal.weight == pytest.approx(1.0, rel=1e-3)
     gids = [mv.sphere_geoms[s.name] for s in P.spheres]
     mj_depth = np.array([m.geom_size[g][0] - d.geom_xpos[g][2] for g in gids])
-    np.testing.assert_allclose(mj_depth, np.asarray(depth).ravel(), rtol=0.01)
+    np.testing.assert_allclose(mj_depth, np.asarray(depth).ravel(), rtol=0.01 if np.min(depth) > 0.004 else 0.03)
 
 
-def test_both_views_take_a_drop_alike(fal: Gait2D, stance: np.ndarray) -> None:
+def test_both_views_take_a_drop_alike(calibrated) -> None:
     """Damping: the flat-footed body dropped 5, 10, 20 mm (calibrated on these drops; README, "Contact models").
 
-    Stated tolerance: RMS difference of the vertical-GRF curves <= 0.45 BW; neither view bounces off
-    (least GRF after the peak > 0.4 BW); MuJoCo's impact peak 65-100 % of the CasADi one (measured: 73-77 %:
-    MuJoCo's damping does not grow with the force as Hunt-Crossley's does)."""
+    Stated tolerance: RMS difference of the vertical-GRF curves <= 0.45 BW (0.70 with the stiff law, whose
+    damping is raised above the least-RMS value to keep the body on the ground; measured 0.36-0.64); neither
+    view bounces off (least GRF after the peak > 0.4 BW; MuJoCo > 0.35 with the stiff law, measured 0.40);
+    MuJoCo's impact peak 65-100 % of the CasADi one (measured: 73-77 %, 80-94 % with the stiff law: MuJoCo's
+    damping does not grow with the force as Hunt-Crossley's does)."""
     from paretogait_plugins.models.gait2d.contact_views import compare_drops
 
+    fal, stance, tol = calibrated
     for fig in compare_drops(fal, stance, (0.005, 0.010, 0.020)):
-        assert fig["rms"] <= 0.45, fig
-        assert fig["least_casadi"] > 0.4 and fig["least_mujoco"] > 0.4, fig
+        assert fig["rms"] <= tol["drop_rms"], fig
+        assert fig["least_casadi"] > 0.4 and fig["least_mujoco"] > tol["least_mujoco"], fig
         assert 0.65 <= fig["peak_mujoco"] / fig["peak_casadi"] <= 1.0, fig
 
 
 @pytest.mark.parametrize("push", [0.1, 0.2, 0.4])
-def test_both_views_let_the_foot_slip_alike(fal: Gait2D, stance: np.ndarray, push: float) -> None:
+def test_both_views_let_the_foot_slip_alike(calibrated, push: float) -> None:
     """Friction: the standing body pushed forward slips at the same speed in both views (within 10 %;
     measured 0.4-6 %), the MuJoCo elliptic cone's impratio calibrated at the standing sinkage."""
     from paretogait_plugins.models.gait2d.contact_views import casadi_slip_speed, mujoco_slip_speed
 
+    fal, stance, _tol = calibrated
     casadi = casadi_slip_speed(fal, stance, push)
     assert 0.01 < casadi < 0.2
     assert mujoco_slip_speed(fal, stance, push) == pytest.approx(casadi, rel=0.10)

@@ -540,7 +540,7 @@ def _build(raw: dict[str, Any], M: float, H: float, source: str, *, toes: bool =
     if contact != "default":
         # a contact model: its spheres replace the default ones; the foot segment
         # (mass, COM, inertia: from the default ball sphere above) is unchanged
-        contact_raw = raw["contact_models"][contact]
+        contact_raw = contact_model_spec(raw, contact)
         spheres_raw, toe_spheres_raw = _contact_model_spheres(contact_raw, raw, toes=toes)
         sphere_local = {
             name: moco_point("calcn", _vec(s["location_moco"], f"contact_models.{contact}.spheres.{name}"))
@@ -722,6 +722,35 @@ def _build(raw: dict[str, Any], M: float, H: float, source: str, *, toes: bool =
         source=source,
         raw=raw,
     )
+
+
+def contact_model_spec(raw: dict[str, Any], name: str) -> dict[str, Any]:
+    """The table ``[contact_models.<name>]`` of the parameter file ``raw``, its spheres resolved.
+
+    ``spheres_from = "<other>"`` takes the spheres of ``[contact_models.<other>]``
+    (which must give its own), so a model that changes only the law (stiffness,
+    damping, friction) does not write the foot twice; such a table may not give
+    spheres of its own.  The result has no ``spheres_from`` entry.
+    """
+    models = raw.get("contact_models", {})
+    if name not in models:
+        raise InputError(f"gait2d has no contact model {name!r}; known: {', '.join(['default', *models])}")
+    spec = dict(models[name])
+    source = spec.pop("spheres_from", None)
+    if source is None:
+        if "spheres" not in spec:
+            raise InputError(f"gait2d contact model {name!r} gives neither 'spheres' nor 'spheres_from'")
+        return spec
+    if "spheres" in spec:
+        raise InputError(f"gait2d contact model {name!r}: give either 'spheres' or 'spheres_from', not both")
+    if not isinstance(source, str) or source not in models or source == name:
+        raise InputError(f"gait2d contact model {name!r}: 'spheres_from' must name another contact model "
+                         f"({', '.join(m for m in models if m != name)}); got {source!r}")
+    if "spheres" not in models[source]:
+        raise InputError(f"gait2d contact model {name!r}: 'spheres_from' names {source!r}, which gives no "
+                         f"spheres of its own")
+    spec["spheres"] = models[source]["spheres"]
+    return spec
 
 
 def _contact_model_spheres(
