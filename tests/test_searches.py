@@ -27,14 +27,7 @@ def _search(name: str, **params: object):
 def _drive(search, f, n_obj: int = 3, seed: int = 0, max_rounds: int = 500,
            labels: tuple[str, ...] = ()):
     search.start(n_obj, seed, fit_labels=labels)
-    asked = []
-    for _ in range(max_rounds):
-        W = search.ask()
-        if len(W) == 0:
-            return np.concatenate(asked) if asked else np.zeros((0, n_obj))
-        asked.append(W)
-        search.tell(W, np.array([f(w) for w in W]).reshape(len(W), -1))
-    raise AssertionError("search did not stop")
+    return _drive_on(search, f, max_rounds)
 
 
 def _bowl(center):
@@ -83,6 +76,48 @@ def test_pattern_search_reaches_the_boundary() -> None:
     s = _search("pattern_search", max_evaluations=2000, function_tol=0.0, mesh_tol=1e-4)
     _drive(s, _bowl([0.0, 0.0, 1.0]))
     np.testing.assert_allclose(s.x_, [0, 0, 1], atol=1e-3)
+
+
+def test_pattern_search_step_on_a_lattice_leaves_a_local_basin() -> None:
+    """search_lattice: the lattice is asked once with the start point, and the poll starts from its best.
+
+    Two basins: a local one at the start (equal weights, value 0.3) and the global one at b (value 0); from
+    the start every poll point within 0.125 is worse, so plain GPS stays, and the search step does not."""
+    b = np.array([0.0, 0.875, 0.125, 0.0])
+
+    def f(w):
+        return [min(0.3 + float(np.abs(w - 0.25).sum()), float(np.abs(w - b).sum()))]
+
+    plain = _search("pattern_search", max_evaluations=300, function_tol=0.0)
+    _drive(plain, f, n_obj=4)
+    np.testing.assert_allclose(plain.x_, 0.25)
+    stepped = _search("pattern_search", max_evaluations=300, function_tol=0.0, search_lattice=8)
+    stepped.start(4, 0)
+    first = stepped.ask()
+    assert len(first) == 165  # the 165 lattice points; the start (0.25 = 2/8) is one of them, asked once
+    np.testing.assert_allclose(first[0], 0.25)
+    stepped.tell(first, np.array([f(w) for w in first]))
+    np.testing.assert_allclose(stepped.x_, b)  # the poll starts from the lattice's best
+    assert stepped.mesh_ == 0.125
+    asked = np.concatenate([first, _drive_on(stepped, f)])
+    np.testing.assert_allclose(stepped.x_, b, atol=1e-12)
+    assert stepped.stop_reason_ == "mesh_size"
+    assert len({tuple(np.round(w, 12)) for w in asked}) == len(asked)
+    with pytest.raises(InputError, match="search_lattice = 8 asks 165 weight vectors on 4 objectives, more than "
+                                         "max_evaluations"):
+        _search("pattern_search", max_evaluations=100, search_lattice=8).start(4, 0)
+
+
+def _drive_on(search, f, max_rounds: int = 500) -> np.ndarray:
+    """Ask and tell a started search until it stops; every weight vector asked."""
+    asked = []
+    for _ in range(max_rounds):
+        W = search.ask()
+        if len(W) == 0:
+            return np.concatenate(asked) if asked else np.zeros((0, search.n_obj_))
+        asked.append(W)
+        search.tell(W, np.array([f(w) for w in W]).reshape(len(W), -1))
+    raise AssertionError("search did not stop")
 
 
 # -------------------------------------------------------------------- CMA-ES

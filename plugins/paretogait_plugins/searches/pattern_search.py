@@ -19,6 +19,14 @@ the same algorithm, written for the simplex:
   (a sufficient-decrease rule) keeps a deviation that is flat in some
   directions, up to the lower level's solver noise, from counting those
   noise-sized gains as successes and growing the mesh on them.
+* **Search step** (optional, ``search_lattice = k``): before the first poll
+  the whole Das-Dennis lattice with ``k`` divisions (the ``lattice`` search's
+  points) is asked as one batch with the start point, and the poll starts
+  from the best of them.  This is GPS's search step (MATLAB's
+  ``SearchFcn``, e.g. ``searchlhs``, a Latin-hypercube search in the first
+  iteration): a global look over the simplex that makes the local poll's
+  result depend less on its start.  The lattice points count against the
+  budget.
 * **Stop** (``stop_reason_``): ``"mesh_size"`` when the mesh falls below
   ``mesh_tol``; ``"function_tol"`` when a successful poll improves the
   incumbent by less than ``function_tol``; ``"budget"`` when
@@ -85,6 +93,10 @@ class PatternSearch(Search):
         A poll succeeds only when it improves by more than this (default 0).
     max_evaluations:
         The budget: at most this many weight vectors are asked (default 100).
+    search_lattice:
+        Divisions of the Das-Dennis lattice asked as the search step before
+        the first poll (default 0: no search step; 8 on four objectives is
+        165 points).
     """
 
     needs_fitness = True
@@ -97,7 +109,8 @@ class PatternSearch(Search):
                  mesh_tol: Annotated[float, Field(gt=0)] = 0.01,
                  function_tol: Annotated[float, Field(ge=0)] = 1e-3,
                  min_decrease: Annotated[float, Field(ge=0)] = 0.0,
-                 max_evaluations: Annotated[int, Field(ge=1)] = 100) -> None:
+                 max_evaluations: Annotated[int, Field(ge=1)] = 100,
+                 search_lattice: Annotated[int, Field(ge=0, le=50)] = 0) -> None:
         self.initial_weights = initial_weights
         self.initial_mesh = initial_mesh
         self.expansion = expansion
@@ -107,6 +120,7 @@ class PatternSearch(Search):
         self.function_tol = function_tol
         self.min_decrease = min_decrease
         self.max_evaluations = max_evaluations
+        self.search_lattice = search_lattice
 
     @classmethod
     def example_params(cls) -> dict[str, object]:
@@ -120,8 +134,20 @@ class PatternSearch(Search):
                 f"search.initial_mesh ({self.initial_mesh}) must be <= max_mesh ({self.max_mesh})"
             )
 
+    def _search_points(self, n_obj: int) -> list[np.ndarray]:
+        """The search step's lattice (empty without one)."""
+        if not self.search_lattice:
+            return []
+        from paretogait_plugins.searches.lattice import das_dennis
+
+        return list(das_dennis(n_obj, int(self.search_lattice)))
+
     def _start(self, n_obj: int, seed: int) -> None:
         self._check_settings()
+        search = self._search_points(n_obj)
+        if len(search) + 1 > self.max_evaluations:
+            raise InputError(f"search.search_lattice = {self.search_lattice} asks {len(search)} weight vectors on "
+                             f"{n_obj} objectives, more than max_evaluations ({self.max_evaluations}) leaves")
         if self.initial_weights is None or len(self.initial_weights) == 0:
             x0 = np.full(n_obj, 1.0 / n_obj)
         else:
@@ -133,6 +159,7 @@ class PatternSearch(Search):
         self.known_: dict[tuple[float, ...], float] = {}
         self.asked_count_ = 0
         self.poll_: list[np.ndarray] = []
+        self.search_ = search
         self.n_iter_ = 0
         self.directions_ = [
             (i, j) for i in range(n_obj) for j in range(n_obj) if i != j
@@ -165,7 +192,9 @@ class PatternSearch(Search):
             if self.stop_reason_:
                 return np.zeros((0, self.n_obj_))
             if self.f_ is None:
-                candidates = [self.x_, *self._poll_points()]
+                seen = {_key(self.x_)}
+                step = [p for p in self.search_ if not (_key(p) in seen or seen.add(_key(p)))]
+                candidates = [self.x_, *(step if self.search_ else self._poll_points())]
             else:
                 if self.mesh_ < self.mesh_tol:
                     self.stop_reason_ = "mesh_size"
@@ -201,6 +230,11 @@ class PatternSearch(Search):
         self.n_iter_ += 1
         values = [(self.known_[_key(p)], k) for k, p in enumerate(self.poll_)
                   if _key(p) in self.known_]
+        if self.f_ is None and self.search_:
+            # the search step: the poll starts from its best point (the mesh unchanged)
+            f_best, k_best = min(values)
+            self.x_, self.f_ = self.poll_[k_best].copy(), f_best
+            return
         if self.f_ is None:
             self.f_ = self.known_[_key(self.x_)]
             values = [v for v in values if _key(self.poll_[v[1]]) != _key(self.x_)]
