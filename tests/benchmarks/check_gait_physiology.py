@@ -24,10 +24,11 @@ Prints every figure of the walking and running criteria for both lower levels:
   with the same model (``studies/running_toes_compliant_falisse_sole.toml``, the running
   anchors, reported; ``tests/solvers/test_running_physiology.py`` asserts its own-anchors
   prediction); and the hierarchical studies' bests on Falisse's formulation
-  (``studies/walking_hierarchical_falisse2019_formulation.toml`` and its ``_knee_stop``
-  variant), solved at their weights warm-started from their stored solutions
-  (``data/solutions``; reported; ``tests/solvers/test_falisse_formulation_hierarchical_physiology.py``
-  and ``test_falisse_formulation_knee_stop_physiology.py`` assert them); and running from the
+  (``studies/walking_hierarchical_falisse2019_formulation.toml``, its ``_knee_stop``
+  variant and that one's ``_stiff`` variant on the stiffer foot), solved at their weights
+  warm-started from their stored solutions (``data/solutions``; reported;
+  ``tests/solvers/test_falisse_formulation_hierarchical_physiology.py``,
+  ``test_falisse_formulation_knee_stop_physiology.py`` and its ``_stiff`` twin assert them); and running from the
   stored deep-swing-knee optimum of that running problem
   (``studies/running_toes_compliant_falisse_sole_swing_start.toml`` and its ``_tilt_`` variant
   with Falisse et al. 2019's pelvis-tilt rule, their solution files;
@@ -140,6 +141,8 @@ STORED = {"walking_hierarchical_falisse2019_formulation.toml":
           "walking_hierarchical_falisse2019_formulation_best.npz",
           "walking_hierarchical_falisse2019_formulation_knee_stop.toml":
           "walking_hierarchical_falisse2019_formulation_knee_stop_best.npz",
+          "walking_hierarchical_falisse2019_formulation_knee_stop_stiff.toml":
+          "walking_hierarchical_falisse2019_formulation_knee_stop_stiff_best.npz",
           "running_toes_compliant_falisse_sole_swing_start.toml":
           "running_toes_compliant_falisse_sole_swing_start.npz",
           "running_toes_compliant_falisse_sole_tilt_swing_start.toml":
