@@ -24,6 +24,13 @@ Definitions
   vertical GRF above 0.3 BW, two maxima not separated by a dip of at least
   0.05 BW counting as one.  ``grf_max_bw``: the highest vertical GRF of the
   cycle (either side).
+* ``traction_early``: the largest ratio |fore-aft| / vertical GRF of the first
+  side in the first 15 % of the cycle where its vertical GRF is at least
+  ``TRACTION_MIN_BW`` (0.1 BW; a ratio of small forces says nothing): the
+  friction the landing uses.  Reported, not a criterion.  Human walking uses
+  little: at most 0.17 in the Falisse 2019 reference, and a static friction of
+  0.47 between shoe and floor prevents slips at heel strike over 1.0-1.9 m/s
+  (Yamaguchi & Hokkirigawa 2008, Ind Health 46:23-31).
 * Knee (degrees, flexion negative): ``knee_max_deg`` the most extended angle
   of the cycle; ``knee_loading_flexion_deg`` the flexion from heel strike to
   the most flexed angle in the first 25 % of the cycle; ``knee_swing_flexion_deg``
@@ -61,6 +68,10 @@ def _humps(stance: np.ndarray) -> list[int]:
     return peaks
 
 
+#: BW: the least vertical GRF at which ``traction_early`` counts the fore-aft / vertical ratio
+TRACTION_MIN_BW = 0.1
+
+
 def human_figures(model: Any, traj: Any, reference: Any | None = None,
                   *, threshold: float = 20.0) -> dict[str, Any]:
     """The figures of issue 12 for a trajectory's full cycle (see the module docstring)."""
@@ -81,6 +92,8 @@ def human_figures(model: Any, traj: Any, reference: Any | None = None,
     peaks = _humps(stance)
     knee = np.degrees(traj.channel("q", lay.side_coordinate(0, "knee"), cycle=True))
     early = pct <= 25.0
+    fx = traj.channel(lay.sides[0].contact, lay.contact_channels[0], cycle=True)
+    landing = (pct <= 15.0) & (fy >= TRACTION_MIN_BW * W)
     out: dict[str, Any] = {
         "stance_percent": float(toe_off),
         "flight_fraction": float(np.mean(((fy <= threshold) & (fyl <= threshold))[:-1])),
@@ -90,6 +103,7 @@ def human_figures(model: Any, traj: Any, reference: Any | None = None,
         "knee_max_deg": float(knee.max()),
         "knee_loading_flexion_deg": float(knee[0] - knee[early].min()),
         "knee_swing_flexion_deg": float(-knee[end:].min()),
+        "traction_early": float(np.max(np.abs(fx[landing]) / fy[landing])) if landing.any() else float("nan"),
     }
     pel = lay.base.orientation
     if pel:

@@ -96,6 +96,24 @@ def test_walking_figures_humps_knee_and_stance(model) -> None:
     assert not crit["swing knee flexion 55-75 deg"]  # 77 deg
 
 
+def test_the_landing_traction_is_the_largest_fore_aft_to_vertical_ratio_of_early_stance(model) -> None:
+    """traction_early: max |Fx| / Fy over 0-15 % where Fy >= 0.1 BW; a skidding heel (braking force
+    larger than the load) shows up, a ratio of small forces before that does not."""
+    traj = _walk_cycle(model)
+    fy = traj.cycle["grf_r"][1]
+    W = model.weight
+    traj.cycle["grf_r"][0] = -0.15 * fy  # a human-like landing: braking 15 % of the load
+    assert human_figures(model, traj)["traction_early"] == pytest.approx(0.15)
+    skid = (PCT >= 3) & (PCT <= 5)
+    traj.cycle["grf_r"][0] = np.where(skid, -1.5 * fy, -0.15 * fy)
+    loaded = skid & (fy >= 0.1 * W)
+    assert loaded.any()
+    assert human_figures(model, traj)["traction_early"] == pytest.approx(1.5)
+    # the same ratio under 0.1 BW, or after 15 %, is not counted
+    traj.cycle["grf_r"][0] = np.where((fy < 0.1 * W) | (PCT > 15), -3.0 * fy, -0.15 * fy)
+    assert human_figures(model, traj)["traction_early"] == pytest.approx(0.15)
+
+
 def test_a_heel_strike_spike_and_hyperextension_fail_their_criteria(model) -> None:
     g = human_figures(model, _walk_cycle(model, knee_hs=4.0, spike=1.5))
     assert g["grf_max_bw"] > 1.5

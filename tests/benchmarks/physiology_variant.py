@@ -191,7 +191,8 @@ def print_figures(g: dict[str, Any], crit: list, tail: str = "") -> None:
         print(f"  {'ok  ' if ok else 'FAIL'} {what}: {value}")
     print("  R^2:", ", ".join(f"{q} {v:.2f}" for q, v in g["r2"].items()))
     print("  dev:", ", ".join(f"{q} {v:.2f}" for q, v in g["dev"].items()))
-    print(f"  half cycle {g['half_cycle']:.3f} s; pelvis tilt mean {g['pelvis_tilt_mean_deg']:.1f} deg{tail}")
+    print(f"  half cycle {g['half_cycle']:.3f} s; pelvis tilt mean {g['pelvis_tilt_mean_deg']:.1f} deg{tail}; "
+          f"landing traction |Fx|/Fy {g['traction_early']:.2f}")
 
 
 def write_figures(out: Path, name: str, g: dict[str, Any], crit: list, trajectory: Any) -> None:

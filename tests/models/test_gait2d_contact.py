@@ -108,6 +108,30 @@ def test_the_stiff_model_is_the_falisse_foot_with_2d_gait_osims_stiffness(fal: G
     assert forces[1] / forces[0] == pytest.approx(3.067776, rel=1e-3)
 
 
+@pytest.mark.parametrize("speed", [0.0, 0.05, 0.5, 2.0])
+def test_slip_power_is_the_work_rate_of_the_friction(fal: Gait2D, stance: np.ndarray, speed: float) -> None:
+    """The signal slip_power (W) of the standing body sliding forward at ``speed``: every sphere's friction
+    force times the speed, >= 0, zero at rest; from contact.py's law (mu(v) F_N, no second copy)."""
+    view = fal.casadi_view()
+    q = stance.copy()
+    q[1] -= casadi_rest_depth(fal, stance)
+    qd = np.zeros(view.nq)
+    qd[0] = speed  # every point of the rigid body moves forward at `speed`
+    f, *_ = view.contact(q, qd)
+    friction = np.asarray(f)[0]  # the spheres' fore-aft forces
+    names = view.signal_names
+    nq, na, nt = view.nq, len(fal.muscle_names()), len(fal.torque_actuator_names())
+    out = view.functions["signals"](q, qd, np.zeros(nq), np.full(na, 0.1), np.full(na, 0.1), np.zeros(nt),
+                                    np.zeros(nt), np.zeros(0), np.zeros(0))
+    power = float(out[names.index("slip_power")])
+    assert power == pytest.approx(-float(np.sum(friction)) * speed, rel=1e-9, abs=1e-12)
+    assert power >= 0.0
+    if speed > 0.2:  # beyond the transition velocity: mu_d + mu_v v of the load (1 BW), times v
+        c = fal.parameters().contact
+        mu = c["dynamic_friction"] + c["viscous_friction"] * speed
+        assert power == pytest.approx(mu * fal.weight * speed, rel=0.05)
+
+
 def test_spheres_from_is_checked(tmp_path) -> None:
     from paretogait_plugins.models.gait2d.model import default_parameter_file
 

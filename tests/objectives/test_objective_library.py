@@ -22,6 +22,7 @@ import pytest
 from paretogait_plugins.objectives.activation_rate import ActivationRate
 from paretogait_plugins.objectives.arm_activation import ArmActivation
 from paretogait_plugins.objectives.cost_of_transport import CostOfTransport
+from paretogait_plugins.objectives.foot_slip import FootSlip
 from paretogait_plugins.objectives.joint_acceleration import JointAcceleration
 from paretogait_plugins.objectives.metabolic_rate import MetabolicRate
 from paretogait_plugins.objectives.muscle_effort import MuscleEffort, power_sum
@@ -137,6 +138,7 @@ CASES = [
          ("mtp_r", "mtp_l", "lumbar"), lambda x: float(np.sum(x**2))),
     Case("cost_of_transport", lambda: CostOfTransport(body_mass=62.0), "edot", EDOT, MUSCLES,
          lambda x: float(np.sum(x) / 62.0)),
+    Case("foot_slip", FootSlip, "slip_power", linear([30.0], [-20.0]), ("total",), lambda x: float(np.sum(x))),
 ]
 
 

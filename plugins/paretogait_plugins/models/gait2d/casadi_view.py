@@ -234,14 +234,16 @@ def build_casadi_view(params: Parameters) -> CasadiView:
 
     # --------------------------------------------------------------- contact
     f_list, points, depths = [], [], []
+    slip_power = ca.SX.zeros(1)
     for k, s in enumerate(P.spheres):
         centre = sphere_pos[:, k]
         v_centre = ca.mtimes(ca.jacobian(centre, q), qdot)
         omega = ca.mtimes(ca.jacobian(kin.theta[s.body], q), qdot)
-        f, pt, depth = _contact.sphere_force(centre, v_centre, omega, s.radius, P.contact)
+        f, pt, depth, v_slip = _contact.sphere_force(centre, v_centre, omega, s.radius, P.contact)
         f_list.append(f)
         points.append(pt)
         depths.append(depth)
+        slip_power -= f[0] * v_slip  # the power the sphere's friction dissipates (>= 0)
     f_contact = ca.horzcat(*f_list)
     tau_contact = ca.SX.zeros(nq)
     for s, pt, f in zip(P.spheres, points, f_list):
@@ -457,6 +459,7 @@ def build_casadi_view(params: Parameters) -> CasadiView:
         "grf_l": grf["l"],
         "edot": edot,
         "com": kin.whole_body_com(),
+        "slip_power": slip_power,
     }
     if compliant:  # the muscle states and their rates (rigid tendons have none: no signal)
         sig["s"] = s_m

@@ -15,7 +15,8 @@ The friction replaces Simbody's ``min(v/vt, 1)`` (not differentiable at
 
 with ``v`` the slip velocity of the contact point.  As in Simbody, the force
 acts at the point midway between the sphere's deepest point and the ground,
-``(x_c, -d/2)``.
+``(x_c, -d/2)``.  ``-F_T v`` (>= 0: the friction opposes the slip) is the power
+the friction dissipates.
 """
 
 from __future__ import annotations
@@ -27,8 +28,8 @@ __all__ = ["sphere_force"]
 
 def sphere_force(
     centre: Any, v_centre: Any, omega: Any, radius: float, p: dict[str, float]
-) -> tuple[Any, Any, Any]:
-    """Force (2-vector, on the sphere), application point and indentation.
+) -> tuple[Any, Any, Any, Any]:
+    """Force (2-vector, on the sphere), application point, indentation and slip velocity.
 
     ``centre``/``v_centre`` are the sphere centre position and velocity
     (world), ``omega`` the angular velocity of its body, ``p`` the contact
@@ -57,4 +58,4 @@ def sphere_force(
     vr = v_slip / vt
     mu = (mud + 2.0 * (mus - mud) / (1.0 + vr * vr)) * ca.tanh(vr) + muv * v_slip
     fT = -fN * mu
-    return ca.vertcat(fT, fN), point, depth
+    return ca.vertcat(fT, fN), point, depth, v_slip

@@ -73,6 +73,7 @@ def planar_signals(q: tuple[str, ...], mus: tuple[str, ...], act: tuple[str, ...
         S("grf_l", "N", grf, "ground reaction force on the left foot [forward, vertical]"),
         S("edot", "W", mus, "metabolic energy rate per muscle (Bhargava et al. 2004, smooth)"),
         S("com", "m", ("x", "y"), "whole-body centre of mass"),
+        S("slip_power", "W", ("total",), "power the foot-ground friction dissipates, both feet (contact.py; >= 0)"),
     ]
     if states:
         out += [
