@@ -132,6 +132,25 @@ def test_slip_power_is_the_work_rate_of_the_friction(fal: Gait2D, stance: np.nda
         assert power == pytest.approx(mu * fal.weight * speed, rel=0.05)
 
 
+@pytest.mark.parametrize("contact", list(CALIBRATED))
+@pytest.mark.parametrize("toes", [False, True])
+def test_a_relaxed_drop_is_stable_at_1_ms(contact: str, toes: bool) -> None:
+    """The flat-footed relaxed body dropped 2 cm, 0.6 s of Euler steps at the file's 1 ms: finite, no
+    MuJoCo warning, at rest (|qdot| < 5).  (At 2 ms the toes variant blows up on both contacts: README.)"""
+    m = Gait2D(body_mass=62.0, height=1.70, contact=contact, toes=toes)
+    q = flat_stance(m)
+    q[m.coordinate_names().index("pelvis_ty")] += 0.02
+    mv = m.mujoco_view()
+    assert mv.model.opt.timestep == 0.001
+    sim = mv.simulator()
+    sim.reset(q)
+    nm, na = m.casadi_view().nm, m.casadi_view().na
+    for _ in range(600):
+        sim.step(np.zeros(nm), np.zeros(na))
+    assert np.all(np.isfinite(sim.q)) and np.max(np.abs(sim.qdot)) < 5.0, sim.qdot
+    assert sim.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number == 0
+
+
 def test_spheres_from_is_checked(tmp_path) -> None:
     from paretogait_plugins.models.gait2d.model import default_parameter_file
 
