@@ -192,9 +192,12 @@ class PatternSearch(Search):
             if self.stop_reason_:
                 return np.zeros((0, self.n_obj_))
             if self.f_ is None:
-                seen = {_key(self.x_)}
-                step = [p for p in self.search_ if not (_key(p) in seen or seen.add(_key(p)))]
-                candidates = [self.x_, *(step if self.search_ else self._poll_points())]
+                if self.search_:  # the search step: the start and the lattice, each point once
+                    start = _key(self.x_)
+                    step = list({_key(p): p for p in self.search_ if _key(p) != start}.values())
+                    candidates = [self.x_, *step]
+                else:
+                    candidates = [self.x_, *self._poll_points()]
             else:
                 if self.mesh_ < self.mesh_tol:
                     self.stop_reason_ = "mesh_size"
