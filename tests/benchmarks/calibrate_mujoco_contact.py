@@ -130,7 +130,7 @@ def main() -> int:
         return float(np.mean([f["rms"] for f in drop_figures(name, {**lines, "damping": damping}, DROPS)]))
 
     best = minimize_scalar(mismatch, bounds=(200.0, 15000.0), method="bounded", options={"xatol": 20.0})
-    lines["damping"] = round(max(float(best.x), no_bounce_damping(name, lines, float(best.x))), 1)
+    lines["damping"] = round(no_bounce_damping(name, lines, float(best.x)), 1)  # the RMS choice, or more
     # friction: MuJoCo resists slow slip by damping * impratio * imp / (1 - imp) per sphere, the CasADi law by
     # F_N ((mu_d + 2 (mu_s - mu_d)) / v_t + mu_v); equal at the standing sinkage of the rigid body
     r_stand = standing_depth(name)

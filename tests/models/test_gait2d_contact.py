@@ -233,7 +233,7 @@ def test_both_views_sink_equally_under_a_load(calibrated, load: float) -> None:
 
 def test_each_view_stands_on_the_falisse_foot(calibrated) -> None:
     """Standing: 1 BW carried at rest with every sphere of both feet loaded, equally in both views."""
-    fal, stance, _tol = calibrated
+    fal, stance, tol = calibrated
     P = fal.parameters()
     view = fal.casadi_view()
     q = stance.copy()
@@ -241,7 +241,7 @@ def test_each_view_stands_on_the_falisse_foot(calibrated) -> None:
     _f, grf_r, grf_l, _tau, depth, _pt = view.contact(q, np.zeros(view.nq))
     assert float(grf_r[1] + grf_l[1]) == pytest.approx(fal.weight, rel=1e-9)
     assert float(grf_r[1]) == pytest.approx(float(grf_l[1]), rel=1e-9)
-    assert np.all(np.asarray(depth) > 0.001)
+    assert np.all(np.asarray(depth) > tol["depth"][0])
     # MuJoCo: the unrestrained rigid body (x and tilt free) comes to rest at the same sinkage
     locked = {name: float(stance[i]) for i, name in enumerate(P.coordinates) if name not in P.base_coordinates}
     mv = fal.mujoco_view(locked=locked)
